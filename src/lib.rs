@@ -7,4 +7,5 @@
 pub mod cli;
 pub mod export;
 pub mod output;
+pub mod render;
 pub mod solver;

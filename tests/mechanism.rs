@@ -4,10 +4,9 @@
 //! of normal modes serves all three: μ and damping enter only the projected
 //! low-rank friction terms and the modal damping.
 
-use railmodes::solver::model::Model;
-use railmodes::solver::modes::{NormalModeAnalysis, TiedSystem};
+use railmodes::solver::analysis::Analysis;
 use railmodes::solver::scenario::Scenario;
-use railmodes::solver::stability::Stability;
+use railmodes::solver::stability::{ComplexEigenvalue, SolveParameters};
 use railmodes::solver::timings::Timings;
 
 const UNSTABLE: f64 = -0.001;
@@ -19,37 +18,59 @@ fn scenario(name: &str) -> Scenario {
 #[test]
 fn friction_destabilises_the_curved_model_and_sleeper_damping_calms_it() {
     let band = (20.0, 1200.0);
-    let undamped = Model::build(&scenario("curved-r300.toml")).unwrap();
-    let tied = TiedSystem::new(&undamped).unwrap();
-    let modes = NormalModeAnalysis::run(&undamped, &tied, &mut Timings::default()).unwrap();
-    let stability = Stability::new(&undamped, &tied, &modes);
+    let analysis = Analysis::run(&scenario("curved-r300.toml"), &mut Timings::default()).unwrap();
+    let base = SolveParameters::from_scenario(&analysis.model.scenario);
+    let solve = |p: SolveParameters| analysis.stability.eigenvalues(&p, band).unwrap();
 
-    let frictionless = stability.eigenvalues(0.0, 0.0, band).unwrap();
+    let frictionless = solve(SolveParameters { mu: 0.0, ..base });
     let least = frictionless.iter().map(|e| e.damping_ratio).fold(f64::INFINITY, f64::min);
     assert!(least > -1e-6, "unstable without friction: zeta = {least}");
 
-    let unstable = |list: &[railmodes::solver::stability::ComplexEigenvalue]| -> Vec<(f64, f64)> {
+    let unstable = |list: &[ComplexEigenvalue]| -> Vec<(f64, f64)> {
         list.iter().filter(|e| e.damping_ratio < UNSTABLE).map(|e| (e.frequency_hz, e.damping_ratio)).collect()
     };
-    let curved = unstable(&stability.eigenvalues(0.4, 0.0, band).unwrap());
+    let curved = unstable(&solve(SolveParameters { mu: 0.4, ..base }));
     println!("mu = 0.4, no sleeper damping: {curved:?}");
     assert!(curved.iter().any(|&(f, _)| (60.0..=1200.0).contains(&f)), "no unstable mode in 60-1200 Hz");
 
     // The paper's Fig. 10 trend: the most negative ζ falls as μ grows.
     let mut previous = 0.0;
     for mu in [0.25, 0.4, 0.6, 0.8] {
-        let least = stability.eigenvalues(mu, 0.0, band).unwrap().iter().map(|e| e.damping_ratio).fold(0.0, f64::min);
+        let least = solve(SolveParameters { mu, ..base }).iter().map(|e| e.damping_ratio).fold(0.0, f64::min);
         println!("mu = {mu}: most negative zeta {least:.5}");
         assert!(least < previous, "mu = {mu}: {least} not below {previous}");
         previous = least;
     }
 
-    // Same K and M, so the same normal modes; only C differs.
-    let damped_model = Model::build(&scenario("curved-r300-damped.toml")).unwrap();
-    let damped_tied = TiedSystem::new(&damped_model).unwrap();
-    let damped = unstable(&Stability::new(&damped_model, &damped_tied, &modes).eigenvalues(0.4, 0.0, band).unwrap());
+    // The damped scenario differs only in its dampers, which enter the
+    // projected damping without new normal modes.
+    let nominal = scenario("curved-r300-damped.toml").damping_coefficients();
+    let damped = unstable(&solve(SolveParameters { mu: 0.4, damping: nominal, ..base }));
     println!("mu = 0.4, nominal sleeper damping: {damped:?}");
     let worst = |v: &[(f64, f64)]| v.iter().map(|e| e.1).fold(0.0, f64::min);
     assert!(damped.len() < curved.len(), "{} unstable with damping, {} without", damped.len(), curved.len());
     assert!(worst(&damped) > worst(&curved));
+}
+
+/// Mode-count convergence of the projection: raising the normal-mode cutoff
+/// by 50 % (2400 → 3600 Hz) moves each unstable eigenvalue of the curved
+/// case at μ = 0.4 by less than 0.5 % in f and 5e-4 in ζ.
+#[test]
+fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
+    let band = (20.0, 1200.0);
+    let solve = |cutoff: &str| {
+        let s = Scenario::load(&format!("{}/assets/curved-r300.toml", env!("CARGO_MANIFEST_DIR")), &[cutoff.to_string()]).unwrap();
+        let analysis = Analysis::run(&s, &mut Timings::default()).unwrap();
+        analysis.stability.eigenvalues(&SolveParameters::from_scenario(&s), band).unwrap()
+    };
+    let base = solve("analysis.cutoff_hz=2400");
+    let raised = solve("analysis.cutoff_hz=3600");
+    let unstable: Vec<_> = base.iter().filter(|e| e.damping_ratio < UNSTABLE).collect();
+    assert!(!unstable.is_empty());
+    for e in unstable {
+        let near = raised.iter().min_by(|a, b| (a.frequency_hz - e.frequency_hz).abs().total_cmp(&(b.frequency_hz - e.frequency_hz).abs())).unwrap();
+        let (df, dz) = ((near.frequency_hz - e.frequency_hz).abs() / e.frequency_hz, (near.damping_ratio - e.damping_ratio).abs());
+        println!("{:.3} Hz zeta {:.5} -> {:.3} Hz zeta {:.5}", e.frequency_hz, e.damping_ratio, near.frequency_hz, near.damping_ratio);
+        assert!(df < 0.005 && dz < 5e-4, "{e:?} moved to {near:?}");
+    }
 }

@@ -16,6 +16,14 @@ pub enum Command {
     Modes(modes::ModesArgs),
     /// Complex eigenvalues with friction coupling (the paper's step 4), unstable modes first.
     Solve(solve::SolveArgs),
+    /// The friction coefficient at which the first mode in the band becomes unstable (bisection).
+    Threshold(threshold::ThresholdArgs),
+    /// Regenerate the comparison with the paper's section 3 as a markdown report.
+    Paper(paper::PaperArgs),
+    /// PNG frames (and a GIF) of one cycle of a complex mode, rendered off-screen.
+    Export(export::ExportArgs),
+    /// Write the model as an ABAQUS/CalculiX input deck with a *FREQUENCY step.
+    ExportInp(export_inp::ExportInpArgs),
 }
 
 /// Options shared by every command that reads a scenario.
@@ -42,13 +50,21 @@ macro_rules! say {
     }};
 }
 
+mod export;
+mod export_inp;
 mod modes;
+mod paper;
 mod solve;
+mod threshold;
 
 /// Runs a parsed command; every failure is one line for the user.
 pub fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Modes(args) => modes::run(&args),
         Command::Solve(args) => solve::run(&args),
+        Command::Threshold(args) => threshold::run(&args),
+        Command::Paper(args) => paper::run(&args),
+        Command::Export(args) => export::run(&args),
+        Command::ExportInp(args) => export_inp::run(&args),
     }
 }

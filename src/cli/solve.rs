@@ -1,14 +1,18 @@
 //! `railmodes solve`: the complex eigenvalues of the friction-coupled system
-//! in a frequency band, unstable modes first.
+//! in a frequency band, unstable modes first, with their wavelength, where
+//! they live and the normal force fluctuation they cause.
 
-use clap::Args;
+use std::path::Path;
+
+use clap::{Args, ValueEnum};
 
 use super::modes::print_model;
 use super::ScenarioArgs;
-use crate::solver::model::Model;
-use crate::solver::modes::{NormalModeAnalysis, TiedSystem};
+use crate::export::{export_matrices, export_reduced_system, solution_csv, solution_json};
+use crate::output::check_writable;
+use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::Stability;
+use crate::solver::stability::SolveParameters;
 use crate::solver::timings::Timings;
 
 #[derive(Args, Debug)]
@@ -21,13 +25,34 @@ pub struct SolveArgs {
     /// A mode is unstable when its effective damping ratio is below this.
     #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
     pub zeta: f64,
+    /// Which modes get complex shapes, energy shares and normal force
+    /// fluctuations (one dense LU of the projected pencil each).
+    #[arg(long, value_enum, default_value_t = ShapeChoice::Unstable)]
+    pub shapes: ShapeChoice,
+    /// Write the solution (modes, shapes on the model's DOFs, geometry) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<String>,
+    /// Write the table of modes in the band as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<String>,
+    /// Write K, M, C, the projected and the full reduced M_r, C_r, K_r
+    /// (Matrix Market) and their description into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub export_matrices: Option<String>,
     /// Print the wall time of each stage.
     #[arg(long)]
     pub timings: bool,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShapeChoice {
+    None,
+    Unstable,
+    All,
+}
+
 /// `MIN:MAX` in Hz, 0 ≤ MIN < MAX.
-fn parse_band(text: &str) -> Result<(f64, f64), String> {
+pub(super) fn parse_band(text: &str) -> Result<(f64, f64), String> {
     let bad = || format!("--band expects MIN:MAX in Hz with 0 <= MIN < MAX, got `{text}`");
     let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
     let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
@@ -38,42 +63,109 @@ fn parse_band(text: &str) -> Result<(f64, f64), String> {
     Ok((lo, hi))
 }
 
-pub fn run(args: &SolveArgs) -> Result<(), String> {
-    let band = parse_band(&args.band)?;
-    let mut timings = Timings::default();
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
+/// The band, checked against the scenario's normal-mode cutoff.
+pub(super) fn band_for(text: &str, scenario: &Scenario) -> Result<(f64, f64), String> {
+    let band = parse_band(text)?;
     if band.1 > scenario.analysis.cutoff_hz {
         return Err(format!(
             "--band top {} Hz is above the normal-mode cutoff analysis.cutoff_hz = {} Hz",
             band.1, scenario.analysis.cutoff_hz
         ));
     }
-    let model = timings.time("assembly", || Model::build(&scenario)).map_err(|e| e.to_string())?;
-    print_model(&model);
-    let tied = timings.time("contact ties", || TiedSystem::new(&model)).map_err(|e| e.to_string())?;
-    let analysis = NormalModeAnalysis::run(&model, &tied, &mut timings).map_err(|e| e.to_string())?;
-    let stability = timings.time("modal friction", || Stability::new(&model, &tied, &analysis));
-    let mu = scenario.friction.mu;
-    let modes = timings.time("complex eigenvalues", || stability.eigenvalues(mu, 0.0, band)).map_err(|e| e.to_string())?;
-    let unstable = modes.iter().filter(|m| m.damping_ratio < args.zeta).count();
-    say!(
-        "\ncomplex eigenvalues, mu = {mu}, projected on {} normal modes: {} in {}-{} Hz, {unstable} unstable (zeta < {})",
-        analysis.modes.eigenvalues.len(),
-        modes.len(),
-        band.0,
-        band.1,
-        args.zeta
-    );
-    say!("{:>11} {:>11} {:>14} {:>9}", "f [Hz]", "zeta", "wavelength [m]", "");
-    for m in &modes {
-        let flag = if m.damping_ratio < args.zeta { "UNSTABLE" } else { "" };
-        say!("{:>11.3} {:>11.5} {:>14.5} {:>9}", m.frequency_hz, m.damping_ratio, m.wavelength, flag);
+    Ok(band)
+}
+
+pub fn run(args: &SolveArgs) -> Result<(), String> {
+    let mut timings = Timings::default();
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
+    let band = band_for(&args.band, &scenario)?;
+    // Output paths are checked before the solve, not after a minute of work.
+    for path in [&args.json, &args.csv].into_iter().flatten() {
+        check_writable(Path::new(path)).map_err(|e| e.to_string())?;
+    }
+    let analysis = Analysis::run(&scenario, &mut timings).map_err(|e| e.to_string())?;
+    print_model(&analysis.model);
+    let parameters = SolveParameters::from_scenario(&scenario);
+    let shapes = match args.shapes {
+        ShapeChoice::None => Shapes::None,
+        ShapeChoice::Unstable => Shapes::Unstable(args.zeta),
+        ShapeChoice::All => Shapes::All,
+    };
+    let solution = analysis.solve(&parameters, band, shapes, &mut timings).map_err(|e| e.to_string())?;
+    print_solution(&analysis, &solution, args.zeta);
+
+    if let Some(path) = &args.json {
+        timings.time("json", || solution_json(Path::new(path), &analysis, &solution, args.zeta)).map_err(|e| e.to_string())?;
+        say!("wrote {path}");
+    }
+    if let Some(path) = &args.csv {
+        solution_csv(Path::new(path), &solution, args.zeta).map_err(|e| e.to_string())?;
+        say!("wrote {path}");
+    }
+    if let Some(dir) = &args.export_matrices {
+        let dir = Path::new(dir);
+        timings.time("export matrices", || {
+            export_matrices(&analysis.model, dir)?;
+            export_reduced_system(&analysis, &solution, dir)
+        })
+        .map_err(|e| e.to_string())?;
+        say!("wrote K, M, C, the projected and the reduced M_r, C_r, K_r and their description into {}", dir.display());
     }
     if args.timings {
         say!("\ntimings:");
         for (stage, d) in timings.stages() {
             say!("  {:<20} {:>9.3} s", stage, d.as_secs_f64());
         }
+        say!("  {:<20} {:>9.3} s", "total", timings.total().as_secs_f64());
     }
     Ok(())
+}
+
+fn print_solution(analysis: &Analysis, solution: &ComplexSolution, zeta: f64) {
+    let p = &solution.parameters;
+    let unstable = solution.eigenvalues.iter().filter(|e| e.damping_ratio < zeta).count();
+    say!(
+        "\ncomplex eigenvalues, mu = {:.4}, slope d(mu)/dV = {:.4} s/m, projected on {} normal modes (cutoff {} Hz): {} in {}-{} Hz, {unstable} unstable (zeta < {zeta})",
+        p.mu,
+        p.slope,
+        solution.projected_on,
+        analysis.model.scenario.analysis.cutoff_hz,
+        solution.eigenvalues.len(),
+        solution.band.0,
+        solution.band.1,
+    );
+    say!("{:>11} {:>11} {:>14} {:>9}", "f [Hz]", "zeta", "wavelength [m]", "");
+    for e in &solution.eigenvalues {
+        let flag = if e.damping_ratio < zeta { "UNSTABLE" } else { "" };
+        say!("{:>11.3} {:>11.5} {:>14.5} {:>9}", e.frequency_hz, e.damping_ratio, e.wavelength, flag);
+    }
+    if solution.modes.is_empty() {
+        return;
+    }
+    say!("\nmode shapes (kinetic energy shares; |dN| for the shape scaled to a largest displacement of 1 m):");
+    say!(
+        "{:>11} {:>11} {:>14} {:>10} {:>10} {:>10} {:>12} {:>12}",
+        "f [Hz]",
+        "zeta",
+        "wavelength [m]",
+        "high rail",
+        "low rail",
+        "wheelset",
+        "|dN_L| [N]",
+        "|dN_R| [N]"
+    );
+    for m in &solution.modes {
+        let e = &m.eigenvalue;
+        say!(
+            "{:>11.3} {:>11.5} {:>14.5} {:>9.1}% {:>9.1}% {:>9.1}% {:>12.4e} {:>12.4e}",
+            e.frequency_hz,
+            e.damping_ratio,
+            e.wavelength,
+            100.0 * m.location[0],
+            100.0 * m.location[1],
+            100.0 * m.location[2],
+            m.normal_force[0].norm(),
+            m.normal_force[1].norm()
+        );
+    }
 }

@@ -16,6 +16,36 @@ pub struct GlobalMatrices {
     pub stiffness: SparseColMat<usize, f64>,
     pub mass: SparseColMat<usize, f64>,
     pub damping: SparseColMat<usize, f64>,
+    /// The damping per unit of each group's coefficient, in
+    /// [`DamperGroup::ALL`] order: C = Σ_g c_g C_g. Kept apart so that the
+    /// complex step can change any damper without new normal modes.
+    pub damping_groups: [SparseColMat<usize, f64>; DamperGroup::COUNT],
+}
+
+/// The dampers by scenario coefficient: the sleeper pads' C_V and C_L, and
+/// the primary suspension's vertical, lateral and longitudinal dampers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DamperGroup {
+    SleeperVertical,
+    SleeperLateral,
+    SuspensionVertical,
+    SuspensionLateral,
+    SuspensionLongitudinal,
+}
+
+impl DamperGroup {
+    pub const COUNT: usize = 5;
+    pub const ALL: [DamperGroup; Self::COUNT] = [
+        DamperGroup::SleeperVertical,
+        DamperGroup::SleeperLateral,
+        DamperGroup::SuspensionVertical,
+        DamperGroup::SuspensionLateral,
+        DamperGroup::SuspensionLongitudinal,
+    ];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
 }
 
 /// A discrete spring–damper to ground acting on one displacement component of
@@ -25,7 +55,10 @@ pub struct GroundSpring<'a> {
     pub dofs: &'a [usize],
     pub weights: &'a [f64],
     pub stiffness: f64,
+    /// Damping per unit of the group's coefficient (the spring's share of a
+    /// sleeper's or a journal's damper).
     pub damping: f64,
+    pub group: DamperGroup,
 }
 
 /// Collects triplets; duplicates are summed when the matrices are built.
@@ -34,7 +67,7 @@ pub struct Assembler {
     ndof: usize,
     stiffness: Vec<Triplet<usize, usize, f64>>,
     mass: Vec<Triplet<usize, usize, f64>>,
-    damping: Vec<Triplet<usize, usize, f64>>,
+    damping: [Vec<Triplet<usize, usize, f64>>; DamperGroup::COUNT],
 }
 
 impl Assembler {
@@ -96,16 +129,28 @@ impl Assembler {
                     self.stiffness.push(Triplet::new(i, j, spring.stiffness * w));
                 }
                 if spring.damping != 0.0 {
-                    self.damping.push(Triplet::new(i, j, spring.damping * w));
+                    self.damping[spring.group.index()].push(Triplet::new(i, j, spring.damping * w));
                 }
             }
         }
     }
 
-    pub fn finish(self) -> GlobalMatrices {
+    /// The matrices, with C = Σ_g `coefficients[g]` C_g.
+    pub fn finish(self, coefficients: [f64; DamperGroup::COUNT]) -> GlobalMatrices {
         let build = |t: &[Triplet<usize, usize, f64>]| {
             SparseColMat::try_new_from_triplets(self.ndof, self.ndof, t).expect("triplet indices are below ndof")
         };
-        GlobalMatrices { stiffness: build(&self.stiffness), mass: build(&self.mass), damping: build(&self.damping) }
+        let total: Vec<_> = self
+            .damping
+            .iter()
+            .zip(coefficients)
+            .flat_map(|(group, c)| group.iter().filter(move |_| c != 0.0).map(move |t| Triplet::new(t.row, t.col, c * t.val)))
+            .collect();
+        GlobalMatrices {
+            stiffness: build(&self.stiffness),
+            mass: build(&self.mass),
+            damping: build(&total),
+            damping_groups: self.damping.each_ref().map(|g| build(g)),
+        }
     }
 }

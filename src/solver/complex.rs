@@ -28,41 +28,202 @@
 //! or damping reuses the normal modes.
 
 use faer::linalg::solvers::Solve;
-use faer::sparse::SparseColMat;
-use faer::{c64, Mat};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{c64, Col, Mat};
 
 use super::constraints::{DofReduction, LinearConstraint};
 use super::eigen::{EigenError, NormalModes};
 
 /// One friction contact: its normal-gap and slip functionals on the full
-/// DOFs and its static normal force N.
+/// DOFs.
 pub struct FrictionContact<'a> {
     pub gap: &'a LinearConstraint,
     pub slip: &'a LinearConstraint,
-    pub normal_force: f64,
 }
 
 /// The full system's matrices the complex step reads (unconstrained DOFs).
 pub struct FullMatrices<'a> {
     pub stiffness: &'a SparseColMat<usize, f64>,
     pub mass: &'a SparseColMat<usize, f64>,
-    pub damping: &'a SparseColMat<usize, f64>,
+    /// Damping per unit coefficient of each damper group: C = Σ_g c_g C_g.
+    pub damping_groups: &'a [SparseColMat<usize, f64>],
 }
 
-/// The friction-independent modal quantities, computed once per set of
-/// normal modes (and, for `modal_damping`, per damping).
-pub struct ModalFriction {
-    omega2: Vec<f64>,
-    modal_damping: Mat<f64>,
-    /// F = Φᵀ Tᵀ D, modes × contacts.
-    influence: Mat<f64>,
-    /// e_sᵀ X T Φ for X = M, C, K; contacts × modes.
-    rows_mass: Mat<f64>,
-    rows_damping: Mat<f64>,
-    rows_stiffness: Mat<f64>,
+/// What a re-solve may change without new normal modes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupling {
+    /// Friction coefficient μ at every contact.
+    pub mu: f64,
+    /// Friction–velocity slope α = dμ/dV, s/m.
+    pub slope: f64,
+    /// Coefficient c_g of each damper group.
+    pub damping: Vec<f64>,
+    /// Static normal force N at each contact (it scales the slope term).
+    pub normal_force: Vec<f64>,
+}
+
+/// Yuan's elimination on the tied DOFs q, before any projection: per
+/// contact c the reduced slip functional Tᵀ d_c and the eliminated DOF's rows
+/// e_sᵀ X T of X = M, K and each C_g, as sparse (index, value) lists. The
+/// friction terms of eq. (25) are outer products of these.
+pub struct ReducedFriction {
+    slip: Vec<SparseVector>,
+    rows_mass: Vec<SparseVector>,
+    rows_stiffness: Vec<SparseVector>,
+    /// [group][contact].
+    rows_damping: Vec<Vec<SparseVector>>,
     gap_at_slave: Vec<f64>,
     slip_at_slave: Vec<f64>,
-    normal_force: Vec<f64>,
+}
+
+type SparseVector = Vec<(usize, f64)>;
+
+/// The full reduced system M_r q̈ + C_r q̇ + K_r q = 0 of eq. (25), n − m
+/// DOFs, non-symmetric.
+pub struct ReducedSystem {
+    pub mass: SparseColMat<usize, f64>,
+    pub damping: SparseColMat<usize, f64>,
+    pub stiffness: SparseColMat<usize, f64>,
+}
+
+impl ReducedFriction {
+    /// `contacts[c]` must belong to the c-th constraint of `reduction` (its
+    /// tie).
+    pub fn new(full: &FullMatrices, reduction: &DofReduction, contacts: &[FrictionContact]) -> Self {
+        let sparse = |v: Vec<f64>| -> SparseVector { v.into_iter().enumerate().filter(|(_, x)| *x != 0.0).collect() };
+        let row = |a: &SparseColMat<usize, f64>, s: usize| -> SparseVector {
+            let sym = a.symbolic();
+            let range = sym.col_ptr()[s]..sym.col_ptr()[s + 1];
+            sparse(reduction.reduce_functional(&sym.row_idx()[range.clone()], &a.val()[range]))
+        };
+        let slaves = reduction.slaves();
+        let weight_at = |g: &LinearConstraint, s: usize| -> f64 {
+            g.dofs.iter().zip(&g.weights).filter(|(&d, _)| d == s).map(|(_, &w)| w).sum()
+        };
+        ReducedFriction {
+            slip: contacts.iter().map(|c| sparse(reduction.reduce_functional(&c.slip.dofs, &c.slip.weights))).collect(),
+            rows_mass: slaves.iter().map(|&s| row(full.mass, s)).collect(),
+            rows_stiffness: slaves.iter().map(|&s| row(full.stiffness, s)).collect(),
+            rows_damping: full.damping_groups.iter().map(|g| slaves.iter().map(|&s| row(g, s)).collect()).collect(),
+            gap_at_slave: contacts.iter().zip(slaves).map(|(c, &s)| weight_at(c.gap, s)).collect(),
+            slip_at_slave: contacts.iter().zip(slaves).map(|(c, &s)| weight_at(c.slip, s)).collect(),
+        }
+    }
+
+    /// The friction's load and output directions on the tied DOFs, as the
+    /// columns of an (n − m) × 3m matrix: per contact the slip functional
+    /// Tᵀd_c and the eliminated DOF's stiffness and mass rows. A modal basis
+    /// that also spans their static responses represents the friction terms
+    /// far better than the truncated modes alone.
+    pub fn directions(&self, reduced_dofs: usize) -> Mat<f64> {
+        let columns: Vec<&SparseVector> =
+            self.slip.iter().chain(&self.rows_stiffness).chain(&self.rows_mass).collect();
+        let mut out = Mat::zeros(reduced_dofs, columns.len());
+        for (j, column) in columns.iter().enumerate() {
+            for &(i, v) in column.iter() {
+                out[(i, j)] = v;
+            }
+        }
+        out
+    }
+
+    /// The sparse reduced matrices for a coupling, from the tied system's
+    /// symmetric matrices (`damping_groups` are Tᵀ C_g T):
+    ///   M_r = M_t − Σ_c μ G_c⁻¹ (Tᵀd_c)(e_sᵀ M T)
+    ///   K_r = K_t − Σ_c μ G_c⁻¹ (Tᵀd_c)(e_sᵀ K T)
+    ///   C_r = Σ_g c_g C_g,t − Σ_c μ G_c⁻¹ (Tᵀd_c)(e_sᵀ C T) + Σ_c (1 − μ G_c⁻¹ d[s]) α N_c (Tᵀd_c)(Tᵀd_c)ᵀ.
+    pub fn reduced_matrices(
+        &self,
+        stiffness: &SparseColMat<usize, f64>,
+        mass: &SparseColMat<usize, f64>,
+        damping_groups: &[SparseColMat<usize, f64>],
+        p: &Coupling,
+    ) -> Result<ReducedSystem, ComplexError> {
+        let g_inv = self.g_inverse(p)?;
+        let n = mass.nrows();
+        let entries = |a: &SparseColMat<usize, f64>, scale: f64, out: &mut Vec<Triplet<usize, usize, f64>>| {
+            if scale == 0.0 {
+                return;
+            }
+            let sym = a.symbolic();
+            for c in 0..a.ncols() {
+                for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
+                    out.push(Triplet::new(sym.row_idx()[k], c, scale * a.val()[k]));
+                }
+            }
+        };
+        let outer = |u: &SparseVector, v: &SparseVector, scale: f64, out: &mut Vec<Triplet<usize, usize, f64>>| {
+            if scale == 0.0 {
+                return;
+            }
+            for &(i, a) in u {
+                for &(j, b) in v {
+                    out.push(Triplet::new(i, j, scale * a * b));
+                }
+            }
+        };
+        let build = |t: Vec<Triplet<usize, usize, f64>>| {
+            SparseColMat::try_new_from_triplets(n, n, &t).expect("reduced indices are below n − m")
+        };
+        let (mut m_r, mut k_r, mut c_r) = (Vec::new(), Vec::new(), Vec::new());
+        entries(mass, 1.0, &mut m_r);
+        entries(stiffness, 1.0, &mut k_r);
+        for (g, &coefficient) in damping_groups.iter().zip(&p.damping) {
+            entries(g, coefficient, &mut c_r);
+        }
+        for c in 0..self.slip.len() {
+            let friction = -p.mu * g_inv[c];
+            outer(&self.slip[c], &self.rows_mass[c], friction, &mut m_r);
+            outer(&self.slip[c], &self.rows_stiffness[c], friction, &mut k_r);
+            for (rows, &coefficient) in self.rows_damping.iter().zip(&p.damping) {
+                outer(&self.slip[c], &rows[c], friction * coefficient, &mut c_r);
+            }
+            let slope = (1.0 - p.mu * g_inv[c] * self.slip_at_slave[c]) * p.slope * p.normal_force[c];
+            outer(&self.slip[c], &self.slip[c], slope, &mut c_r);
+        }
+        Ok(ReducedSystem { mass: build(m_r), damping: build(c_r), stiffness: build(k_r) })
+    }
+
+    /// 1 / G_c = 1 / (b[s] + μ d[s]) per contact.
+    fn g_inverse(&self, p: &Coupling) -> Result<Vec<f64>, ComplexError> {
+        if !(p.mu.is_finite() && p.slope.is_finite() && p.damping.iter().all(|c| c.is_finite())) {
+            return Err(ComplexError::BadCoupling(format!("friction and damping must be finite numbers, got {p:?}")));
+        }
+        if p.damping.len() != self.rows_damping.len() || p.normal_force.len() != self.gap_at_slave.len() {
+            return Err(ComplexError::BadCoupling(format!(
+                "{} damping coefficients and {} normal forces given for {} damper groups and {} contacts",
+                p.damping.len(),
+                p.normal_force.len(),
+                self.rows_damping.len(),
+                self.gap_at_slave.len()
+            )));
+        }
+        (0..self.gap_at_slave.len())
+            .map(|c| {
+                let g = self.gap_at_slave[c] + p.mu * self.slip_at_slave[c];
+                if g.abs() < 1e-12 {
+                    Err(ComplexError::SingularContact)
+                } else {
+                    Ok(1.0 / g)
+                }
+            })
+            .collect()
+    }
+}
+
+/// The elimination projected onto the tied normal modes Φ: computed once per
+/// set of normal modes, after which a pencil costs O(k² m).
+pub struct ModalFriction {
+    omega2: Vec<f64>,
+    /// Φᵀ Tᵀ C_g T Φ per damper group.
+    modal_damping: Vec<Mat<f64>>,
+    /// F = Φᵀ Tᵀ D, modes × contacts.
+    influence: Mat<f64>,
+    /// e_sᵀ X T Φ for X = M, K and each C_g; contacts × modes.
+    rows_mass: Mat<f64>,
+    rows_stiffness: Mat<f64>,
+    rows_damping: Vec<Mat<f64>>,
+    reduced: ReducedFriction,
 }
 
 /// The projected quadratic eigenproblem (M λ² + C λ + K) φ = 0.
@@ -78,74 +239,55 @@ pub enum ComplexError {
     SingularMass,
     #[error("a contact's normal gap has no weight on its eliminated DOF (G is singular)")]
     SingularContact,
+    #[error("{0}")]
+    BadCoupling(String),
     #[error("complex eigen solve: {0}")]
     Eigen(#[from] EigenError),
 }
 
 impl ModalFriction {
-    /// `contacts[c]` must belong to the c-th constraint of `reduction` (its
-    /// tie), `damping_tied` is Tᵀ C T.
-    pub fn new(
-        full: &FullMatrices,
-        reduction: &DofReduction,
-        damping_tied: &SparseColMat<usize, f64>,
-        modes: &NormalModes,
-        contacts: &[FrictionContact],
-    ) -> Self {
+    /// Projects the elimination onto `modes`; `damping_groups` are the tied
+    /// Tᵀ C_g T.
+    pub fn new(reduced: ReducedFriction, damping_groups: &[SparseColMat<usize, f64>], modes: &NormalModes) -> Self {
         let phi = &modes.vectors;
-        let (k, m) = (phi.ncols(), contacts.len());
-        let project = |v: &[f64]| -> Vec<f64> {
-            (0..k).map(|j| (0..v.len()).map(|r| v[r] * phi[(r, j)]).sum()).collect()
+        let k = phi.ncols();
+        let project = |v: &SparseVector| -> Vec<f64> { (0..k).map(|j| v.iter().map(|&(r, x)| x * phi[(r, j)]).sum()).collect() };
+        let rows = |vectors: &[SparseVector]| {
+            let projected: Vec<Vec<f64>> = vectors.iter().map(project).collect();
+            Mat::from_fn(vectors.len(), k, |c, j| projected[c][j])
         };
-        let column = |a: &SparseColMat<usize, f64>, s: usize| -> Vec<f64> {
-            let sym = a.symbolic();
-            let range = sym.col_ptr()[s]..sym.col_ptr()[s + 1];
-            let dofs = &sym.row_idx()[range.clone()];
-            project(&reduction.reduce_functional(dofs, &a.val()[range]))
-        };
-        let mut influence = Mat::zeros(k, m);
-        let (mut rows_mass, mut rows_damping, mut rows_stiffness) = (Mat::zeros(m, k), Mat::zeros(m, k), Mat::zeros(m, k));
-        let (mut gap_at_slave, mut slip_at_slave) = (vec![0.0; m], vec![0.0; m]);
-        for (c, contact) in contacts.iter().enumerate() {
-            let s = reduction.slaves()[c];
-            let f = project(&reduction.reduce_functional(&contact.slip.dofs, &contact.slip.weights));
-            let weight_at = |g: &LinearConstraint| g.dofs.iter().zip(&g.weights).filter(|(&d, _)| d == s).map(|(_, &w)| w).sum();
-            gap_at_slave[c] = weight_at(contact.gap);
-            slip_at_slave[c] = weight_at(contact.slip);
-            for j in 0..k {
-                influence[(j, c)] = f[j];
-            }
-            for (rows, a) in [(&mut rows_mass, full.mass), (&mut rows_damping, full.damping), (&mut rows_stiffness, full.stiffness)] {
-                for (j, v) in column(a, s).into_iter().enumerate() {
-                    rows[(c, j)] = v;
-                }
-            }
-        }
+        let slip = rows(&reduced.slip);
         ModalFriction {
             omega2: modes.eigenvalues.clone(),
-            modal_damping: modal_matrix(damping_tied, phi),
-            influence,
-            rows_mass,
-            rows_damping,
-            rows_stiffness,
-            gap_at_slave,
-            slip_at_slave,
-            normal_force: contacts.iter().map(|c| c.normal_force).collect(),
+            modal_damping: damping_groups.iter().map(|g| modal_matrix(g, phi)).collect(),
+            influence: slip.transpose().to_owned(),
+            rows_mass: rows(&reduced.rows_mass),
+            rows_stiffness: rows(&reduced.rows_stiffness),
+            rows_damping: reduced.rows_damping.iter().map(|g| rows(g)).collect(),
+            reduced,
         }
     }
 
-    /// The projected pencil for friction coefficient μ and friction–velocity
-    /// slope α = dμ/dV (both the same at every contact).
-    pub fn pencil(&self, mu: f64, alpha: f64) -> Result<QuadraticPencil, ComplexError> {
-        let (k, m) = (self.omega2.len(), self.normal_force.len());
-        let mut g_inv = vec![0.0; m];
-        for c in 0..m {
-            let g = self.gap_at_slave[c] + mu * self.slip_at_slave[c];
-            if g.abs() < 1e-12 {
-                return Err(ComplexError::SingularContact);
-            }
-            g_inv[c] = 1.0 / g;
+    /// The elimination before projection.
+    pub fn reduced(&self) -> &ReducedFriction {
+        &self.reduced
+    }
+
+    /// e_sᵀ C T Φ for the coupling's damping coefficients.
+    fn rows_damping(&self, p: &Coupling) -> Mat<f64> {
+        let mut out = Mat::zeros(self.rows_mass.nrows(), self.rows_mass.ncols());
+        for (rows, &c) in self.rows_damping.iter().zip(&p.damping) {
+            out += c * rows;
         }
+        out
+    }
+
+    /// The projected pencil for a coupling (μ, α and damping the same at
+    /// every contact).
+    pub fn pencil(&self, p: &Coupling) -> Result<QuadraticPencil, ComplexError> {
+        let (k, m) = (self.omega2.len(), self.rows_mass.nrows());
+        let g_inv = self.reduced.g_inverse(p)?;
+        let mu = p.mu;
         // F μ G⁻¹ R (k × k), and the slip-velocity term F (I − μ G⁻¹ d[s]) α N Fᵀ.
         let coupled = |rows: &Mat<f64>| {
             Mat::from_fn(k, k, |i, j| (0..m).map(|c| self.influence[(i, c)] * mu * g_inv[c] * rows[(c, j)]).sum::<f64>())
@@ -153,38 +295,71 @@ impl ModalFriction {
         let identity = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
         let fm = coupled(&self.rows_mass);
         let fk = coupled(&self.rows_stiffness);
-        let fc = coupled(&self.rows_damping);
+        let fc = coupled(&self.rows_damping(p));
         let slope: Vec<f64> =
-            (0..m).map(|c| (1.0 - mu * g_inv[c] * self.slip_at_slave[c]) * alpha * self.normal_force[c]).collect();
+            (0..m).map(|c| (1.0 - mu * g_inv[c] * self.reduced.slip_at_slave[c]) * p.slope * p.normal_force[c]).collect();
+        let mut damping = Mat::from_fn(k, k, |i, j| {
+            (0..m).map(|c| self.influence[(i, c)] * slope[c] * self.influence[(j, c)]).sum::<f64>() - fc[(i, j)]
+        });
+        for (modal, &c) in self.modal_damping.iter().zip(&p.damping) {
+            if c != 0.0 {
+                damping += c * modal;
+            }
+        }
         Ok(QuadraticPencil {
             mass: Mat::from_fn(k, k, |i, j| identity(i, j) - fm[(i, j)]),
             stiffness: Mat::from_fn(k, k, |i, j| identity(i, j) * self.omega2[i] - fk[(i, j)]),
-            damping: Mat::from_fn(k, k, |i, j| {
-                self.modal_damping[(i, j)] - fc[(i, j)]
-                    + (0..m).map(|c| self.influence[(i, c)] * slope[c] * self.influence[(j, c)]).sum::<f64>()
-            }),
+            damping,
         })
+    }
+
+    /// The normal contact force fluctuation ΔN at each contact for a mode
+    /// (λ, η), read from the eliminated DOFs' rows as the elimination does:
+    /// ΔN_c = G_c⁻¹ [(λ² R_M + λ R_C + R_K) η + d[s] α N λ Fᵀ η]_c.
+    pub fn normal_force_fluctuation(&self, p: &Coupling, lambda: c64, eta: &Col<c64>) -> Result<Vec<c64>, ComplexError> {
+        let g_inv = self.reduced.g_inverse(p)?;
+        let rows_damping = self.rows_damping(p);
+        let dot = |rows: &Mat<f64>, c: usize| -> c64 { (0..eta.nrows()).map(|j| eta[j] * rows[(c, j)]).sum() };
+        Ok((0..self.rows_mass.nrows())
+            .map(|c| {
+                let inertia = lambda * lambda * dot(&self.rows_mass, c);
+                let slip_rate = lambda * (0..eta.nrows()).map(|j| eta[j] * self.influence[(j, c)]).sum::<c64>();
+                let rows = inertia + lambda * dot(&rows_damping, c) + dot(&self.rows_stiffness, c);
+                (rows + slip_rate * (self.reduced.slip_at_slave[c] * p.slope * p.normal_force[c])) * g_inv[c]
+            })
+            .collect())
     }
 }
 
-/// Φᵀ A Φ for a sparse symmetric A.
+/// Φᵀ A Φ for a sparse symmetric A, reading only the rows of Φ where A has
+/// entries (the dampers touch a few thousand of the model's DOFs).
 fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<f64> {
     let sym = a.symbolic();
     let k = phi.ncols();
-    let mut a_phi = Mat::<f64>::zeros(a.nrows(), k);
-    for col in 0..a.ncols() {
+    let touched: Vec<usize> = (0..a.ncols()).filter(|&c| sym.col_ptr()[c + 1] > sym.col_ptr()[c]).collect();
+    if touched.is_empty() {
+        return Mat::zeros(k, k);
+    }
+    let mut local = vec![usize::MAX; a.ncols()];
+    for (i, &c) in touched.iter().enumerate() {
+        local[c] = i;
+    }
+    let phi_s = Mat::from_fn(touched.len(), k, |i, j| phi[(touched[i], j)]);
+    let mut a_phi = Mat::<f64>::zeros(touched.len(), k);
+    for (ci, &col) in touched.iter().enumerate() {
         for p in sym.col_ptr()[col]..sym.col_ptr()[col + 1] {
-            let (row, v) = (sym.row_idx()[p], a.val()[p]);
+            let (row, v) = (local[sym.row_idx()[p]], a.val()[p]);
             for j in 0..k {
-                a_phi[(row, j)] += v * phi[(col, j)];
+                a_phi[(row, j)] += v * phi_s[(ci, j)];
             }
         }
     }
-    phi.transpose() * &a_phi
+    phi_s.transpose() * &a_phi
 }
 
-/// Eigenvalues λ of (M λ² + C λ + K) φ = 0 through the companion form
-/// [[0, I], [−M⁻¹K, −M⁻¹C]].
+/// Eigenvalues λ of (M λ² + C λ + K) φ = 0. Without damping they come from
+/// the k × k problem M⁻¹K φ = −λ² φ; otherwise from the companion form
+/// [[0, I], [−M⁻¹K, −M⁻¹C]] of size 2k (about eight times the work).
 pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexError> {
     let k = p.mass.nrows();
     let lu = p.mass.partial_piv_lu();
@@ -193,7 +368,16 @@ pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexErr
     if !(lo > 1e-12 * hi) {
         return Err(ComplexError::SingularMass);
     }
+    let not_converged = |e| ComplexError::Eigen(EigenError::NotConverged(format!("{e:?}")));
     let mk = lu.solve(&p.stiffness);
+    let undamped = (0..k).all(|j| (0..k).all(|i| p.damping[(i, j)] == 0.0));
+    if undamped {
+        let squares = mk.eigenvalues().map_err(not_converged)?;
+        return Ok(squares.into_iter().flat_map(|s: c64| {
+            let l = (-s).sqrt();
+            [l, -l]
+        }).collect());
+    }
     let mc = lu.solve(&p.damping);
     let a = Mat::from_fn(2 * k, 2 * k, |i, j| match (i < k, j < k) {
         (true, true) => 0.0,
@@ -201,7 +385,35 @@ pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexErr
         (false, true) => -mk[(i - k, j)],
         (false, false) => -mc[(i - k, j - k)],
     });
-    a.eigenvalues().map_err(|e| ComplexError::Eigen(EigenError::NotConverged(format!("{e:?}"))))
+    a.eigenvalues().map_err(not_converged)
+}
+
+/// The right eigenvector η of P(λ) = M λ² + C λ + K for a computed
+/// eigenvalue λ, by inverse iteration (one LU of P(λ), two solves), with a
+/// relative residual check.
+pub fn quadratic_eigenvector(p: &QuadraticPencil, lambda: c64) -> Result<Col<c64>, ComplexError> {
+    let k = p.mass.nrows();
+    let pencil = Mat::from_fn(k, k, |i, j| {
+        lambda * lambda * p.mass[(i, j)] + lambda * p.damping[(i, j)] + c64::new(p.stiffness[(i, j)], 0.0)
+    });
+    let lu = pencil.partial_piv_lu();
+    // A start vector with no special relation to the modes.
+    let mut x = Col::from_fn(k, |i| c64::new(1.0 + (i as f64 * 0.618).fract(), 0.0));
+    for _ in 0..2 {
+        x = lu.solve(&x);
+        let norm = x.norm_l2();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(ComplexError::Eigen(EigenError::NotConverged(format!("inverse iteration at λ = {lambda}"))));
+        }
+        x *= faer::Scale(c64::new(1.0 / norm, 0.0));
+    }
+    let residual = (&pencil * &x).norm_l2() / pencil.norm_l2();
+    if !(residual < 1e-8) {
+        return Err(ComplexError::Eigen(EigenError::NotConverged(format!(
+            "eigenvector at λ = {lambda}: relative residual {residual:.1e}"
+        ))));
+    }
+    Ok(x)
 }
 
 /// Effective damping ratio ζ = −2 Re λ / |Im λ| (paper section 3.1).
@@ -213,7 +425,6 @@ pub fn damping_ratio(lambda: c64) -> f64 {
 mod tests {
     use super::*;
     use crate::solver::eigen::dense::generalized_symmetric;
-    use faer::sparse::Triplet;
 
     /// The minimal friction-tied model, worked out by hand. Wheel point mass
     /// m_w with DOFs (u_x, u_z) on a coupled spring [[k11, k12], [k12, k22]];
@@ -277,6 +488,17 @@ mod tests {
 
         /// With C = a M on the full DOFs.
         fn solved_with_mass_damping(&self, mu: f64, a: f64) -> Vec<c64> {
+            let (modal, _, _) = self.projected(a);
+            quadratic_eigenvalues(&modal.pencil(&Self::coupling(mu)).unwrap()).unwrap()
+        }
+
+        fn coupling(mu: f64) -> Coupling {
+            Coupling { mu, slope: 0.0, damping: vec![1.0], normal_force: vec![1.0e3] }
+        }
+
+        /// The code path up to the projection: sparse full matrices, the tie
+        /// eliminated by DofReduction, all normal modes, the modal friction.
+        fn projected(&self, a: f64) -> (ModalFriction, NormalModes, DofReduction) {
             let sparse = |entries: &[(usize, usize, f64)]| {
                 let t: Vec<_> = entries.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
                 SparseColMat::try_new_from_triplets(3, 3, &t).unwrap()
@@ -289,14 +511,41 @@ mod tests {
             let slip = LinearConstraint { dofs: vec![0], weights: vec![1.0] };
             let reduction = DofReduction::new(3, &[], std::slice::from_ref(&gap), |d| d < 2).unwrap();
             assert_eq!(reduction.slaves(), &[1]);
-            let (kt, mt, ct) = (reduction.reduce(&k), reduction.reduce(&m), reduction.reduce(&c));
+            let (kt, mt) = (reduction.reduce(&k), reduction.reduce(&m));
             let dense = |a: &SparseColMat<usize, f64>| a.to_dense();
             let (values, vectors) = generalized_symmetric(&dense(&kt), &dense(&mt)).unwrap();
             let modes = NormalModes { eigenvalues: values, vectors };
-            let full = FullMatrices { stiffness: &k, mass: &m, damping: &c };
-            let contacts = [FrictionContact { gap: &gap, slip: &slip, normal_force: 1.0e3 }];
-            let modal = ModalFriction::new(&full, &reduction, &ct, &modes, &contacts);
-            quadratic_eigenvalues(&modal.pencil(mu, 0.0).unwrap()).unwrap()
+            let full = FullMatrices { stiffness: &k, mass: &m, damping_groups: std::slice::from_ref(&c) };
+            let contacts = [FrictionContact { gap: &gap, slip: &slip }];
+            let reduced = ReducedFriction::new(&full, &reduction, &contacts);
+            (ModalFriction::new(reduced, &[reduction.reduce(&c)], &modes), modes, reduction)
+        }
+    }
+
+    /// The eigenvector from inverse iteration, carried back to the physical
+    /// DOFs, must satisfy the rail's own equation: the rail mass sees only
+    /// the reaction, so ΔN = −(λ² m_r + k_r) v_z, while the code reads ΔN
+    /// from the wheel's eliminated row. Below and above flutter, with and
+    /// without damping.
+    #[test]
+    fn two_dof_normal_force_balances_the_rail_reaction() {
+        for (mu, a) in [(0.5, 0.0), (2.5, 0.0), (2.5, 40.0)] {
+            let (modal, modes, reduction) = SYSTEM.projected(a);
+            let coupling = TwoDof::coupling(mu);
+            let pencil = modal.pencil(&coupling).unwrap();
+            for lambda in quadratic_eigenvalues(&pencil).unwrap() {
+                let eta = quadratic_eigenvector(&pencil, lambda).unwrap();
+                let dn = modal.normal_force_fluctuation(&coupling, lambda, &eta).unwrap()[0];
+                let q: Vec<c64> = (0..2).map(|r| (0..2).map(|j| eta[j] * modes.vectors[(r, j)]).sum()).collect();
+                let expand = |part: fn(&c64) -> f64| {
+                    let v = Mat::from_fn(2, 1, |r, _| part(&q[r]));
+                    reduction.expand(v.as_ref())
+                };
+                let (re, im) = (expand(|z| z.re), expand(|z| z.im));
+                let rail = c64::new(re[(2, 0)], im[(2, 0)]);
+                let reaction = -(lambda * lambda * (SYSTEM.mr + a * SYSTEM.mr / lambda) + SYSTEM.kr) * rail;
+                assert!((dn - reaction).norm() < 1e-9 * reaction.norm().max(1.0), "μ {mu}, a {a}, λ {lambda}: {dn} vs {reaction}");
+            }
         }
     }
 

@@ -6,6 +6,7 @@
 //! static contact forces → global assembly and the contact ties → the eigen
 //! solvers → the normal modes of the tied system (`modes`) → the friction
 //! coupling and complex eigenvalues (`complex`, `stability`).
+pub mod analysis;
 pub mod assembly;
 pub mod beam;
 pub mod constraints;
@@ -20,6 +21,7 @@ pub mod section;
 pub mod stability;
 pub mod solid;
 pub mod statics;
+pub mod threshold;
 pub mod timings;
 pub mod track;
 #[cfg(test)]

@@ -5,13 +5,13 @@
 use glam::{DVec2, DVec3};
 use serde::Serialize;
 
-use super::assembly::{Assembler, GlobalMatrices, GroundSpring};
+use super::assembly::{Assembler, DamperGroup, GlobalMatrices, GroundSpring};
 use super::beam::{timoshenko_element, BeamSection};
 use super::constraints::LinearConstraint;
 use super::contact::{contact_frame, ContactFrame, Side};
 use super::scenario::Scenario;
 use super::section::RailProfile;
-use super::statics::{contact_forces, StaticContactForces};
+use super::statics::{StaticContactForces, StaticProblem};
 use super::track::{RailFrame, RailLayout};
 use super::wheelset::{build_wheelset, MeshControls, WheelsetGeometry, WheelsetMesh};
 
@@ -94,7 +94,10 @@ pub struct Model {
     /// DOFs held at zero: the translations of the rail ends (hinged).
     pub fixed_dofs: Vec<usize>,
     pub contacts: [ContactPair; 2],
+    /// The static contact forces at the scenario's μ, and the problem they
+    /// solve (for other μ).
     pub statics: StaticContactForces,
+    pub static_problem: StaticProblem,
     pub wheelset: WheelsetMesh,
     pub rails: [Rail; 2],
     pub profile: RailProfile,
@@ -222,20 +225,21 @@ impl Model {
             let at_foot = |y: f64| rail.frame.to_global(DVec2::new(y, foot_z) - section.centroid);
             let sl = &scenario.sleeper;
             let springs = [
-                (at_foot(0.0), DVec3::Y, sl.k_l, sl.c_l),
-                (at_foot(-half), DVec3::Z, sl.k_v / 2.0, sl.c_v / 2.0),
-                (at_foot(half), DVec3::Z, sl.k_v / 2.0, sl.c_v / 2.0),
+                (at_foot(0.0), DVec3::Y, sl.k_l, 1.0, DamperGroup::SleeperLateral),
+                (at_foot(-half), DVec3::Z, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
+                (at_foot(half), DVec3::Z, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
             ];
             for support in &layout.supports {
                 let share = 1.0 / support.nodes.len() as f64;
                 for &i in &support.nodes {
                     let dofs = beam_dofs(rail.nodes[i]);
-                    for &(point, dir, k, c) in &springs {
+                    for &(point, dir, k, c, group) in &springs {
                         assembler.add_ground_spring(GroundSpring {
                             dofs: &dofs,
                             weights: &offset_weights(point, dir),
                             stiffness: k * share,
                             damping: c * share,
+                            group,
                         });
                         counts.ground_springs += 1;
                     }
@@ -249,16 +253,17 @@ impl Model {
         for nodes in &wheelset.journal_axis_nodes {
             let share = 1.0 / nodes.len() as f64;
             for &n in nodes {
-                for (d, k, c) in [
-                    (0, su.k_longitudinal, su.c_longitudinal),
-                    (1, su.k_lateral, su.c_lateral),
-                    (2, su.k_vertical, su.c_vertical),
+                for (d, k, group) in [
+                    (0, su.k_longitudinal, DamperGroup::SuspensionLongitudinal),
+                    (1, su.k_lateral, DamperGroup::SuspensionLateral),
+                    (2, su.k_vertical, DamperGroup::SuspensionVertical),
                 ] {
                     assembler.add_ground_spring(GroundSpring {
                         dofs: &[3 * n + d],
                         weights: &[1.0],
                         stiffness: k * share,
-                        damping: c * share,
+                        damping: share,
+                        group,
                     });
                     counts.ground_springs += 1;
                 }
@@ -279,7 +284,9 @@ impl Model {
         let journal_points = wheelset.journal_axis_nodes.each_ref().map(|nodes| {
             nodes.iter().map(|&n| positions[n]).sum::<DVec3>() / nodes.len() as f64
         });
-        let statics = contact_forces(scenario, &frames, &wheel_points, &journal_points)?;
+        let static_problem =
+            StaticProblem { scenario: scenario.clone(), frames, contact_points: wheel_points, journal_points };
+        let statics = static_problem.solve(scenario.friction_at_slip().mu)?;
 
         Ok(Model {
             scenario: scenario.clone(),
@@ -287,10 +294,11 @@ impl Model {
             part,
             first_dof,
             ndof,
-            matrices: assembler.finish(),
+            matrices: assembler.finish(scenario.damping_coefficients()),
             fixed_dofs,
             contacts,
             statics,
+            static_problem,
             wheelset,
             rails,
             profile,

@@ -17,7 +17,8 @@ pub struct TiedSystem {
     pub reduction: DofReduction,
     pub stiffness: SparseColMat<usize, f64>,
     pub mass: SparseColMat<usize, f64>,
-    pub damping: SparseColMat<usize, f64>,
+    /// Tᵀ C_g T per damper group (`assembly::DamperGroup::ALL` order).
+    pub damping_groups: Vec<SparseColMat<usize, f64>>,
 }
 
 impl TiedSystem {
@@ -30,7 +31,7 @@ impl TiedSystem {
         Ok(TiedSystem {
             stiffness: reduction.reduce(&model.matrices.stiffness),
             mass: reduction.reduce(&model.matrices.mass),
-            damping: reduction.reduce(&model.matrices.damping),
+            damping_groups: model.matrices.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
             reduction,
         })
     }

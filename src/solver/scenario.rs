@@ -111,8 +111,47 @@ pub struct Sleeper {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Friction {
-    /// Dynamic coefficient of friction μ at the sliding speed.
+    /// Coefficient of friction μ at every contact while the friction–velocity
+    /// slope is off (constant friction, α = 0).
     pub mu: f64,
+    pub velocity: FrictionVelocity,
+}
+
+/// The friction–velocity law of the paper's section 3.5, ABAQUS's exponential
+/// decay form μ(V) = μ_k + (μ_s − μ_k) e^{−d_c V}. When enabled, μ and the
+/// slope α = dμ/dV are read from it at the sliding speed V = ψ v, and
+/// `friction.mu` is not used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionVelocity {
+    pub enabled: bool,
+    /// Static coefficient μ_s (at V = 0).
+    pub mu_static: f64,
+    /// Kinetic coefficient μ_k (as V → ∞).
+    pub mu_kinetic: f64,
+    /// Decay coefficient d_c, s/m.
+    pub decay: f64,
+}
+
+/// The friction law's values at the sliding speed: what the complex step uses.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FrictionAtSlip {
+    /// μ at the sliding speed.
+    pub mu: f64,
+    /// α = dμ/dV at the sliding speed, s/m (negative for a falling law).
+    pub slope: f64,
+    /// The sliding speed V = ψ v, m/s.
+    pub sliding_speed: f64,
+}
+
+impl FrictionVelocity {
+    pub fn mu(&self, v: f64) -> f64 {
+        self.mu_kinetic + (self.mu_static - self.mu_kinetic) * (-self.decay * v).exp()
+    }
+
+    pub fn slope(&self, v: f64) -> f64 {
+        -self.decay * (self.mu_static - self.mu_kinetic) * (-self.decay * v).exp()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -131,6 +170,10 @@ pub struct MeshSizes {
 pub struct Analysis {
     /// Normal modes are extracted up to this frequency, Hz.
     pub cutoff_hz: f64,
+    /// Complete the projection basis with the static responses to the
+    /// friction terms (residual flexibility). Off, the projection is on the
+    /// normal modes alone, as ABAQUS's complex frequency step does.
+    pub static_correction: bool,
 }
 
 /// Every input of one analysis. Field names are the dotted keys of `--set`.
@@ -232,8 +275,18 @@ impl Scenario {
                 return field(name, format!("contact angle must lie in [0, 80) degrees, got {deg}"));
             }
         }
-        if !(0.0..=2.0).contains(&self.friction.mu) {
-            return field("friction.mu", format!("must lie in [0, 2], got {}", self.friction.mu));
+        let fv = &self.friction.velocity;
+        for (name, mu) in [
+            ("friction.mu", self.friction.mu),
+            ("friction.velocity.mu_static", fv.mu_static),
+            ("friction.velocity.mu_kinetic", fv.mu_kinetic),
+        ] {
+            if !(0.0..=2.0).contains(&mu) {
+                return field(name, format!("must lie in [0, 2], got {mu}"));
+            }
+        }
+        if !(fv.decay.is_finite() && fv.decay >= 0.0) {
+            return field("friction.velocity.decay", format!("must be a finite number >= 0 s/m, got {}", fv.decay));
         }
         if !(0.0..0.5).contains(&self.material.poisson_ratio) {
             return field("material.poisson_ratio", format!("must lie in [0, 0.5), got {}", self.material.poisson_ratio));
@@ -256,6 +309,30 @@ impl Scenario {
     /// Forward speed, m/s.
     pub fn speed(&self) -> f64 {
         self.vehicle.speed_kmh / 3.6
+    }
+
+    /// The coefficients of the damper groups, in `assembly::DamperGroup::ALL`
+    /// order.
+    pub fn damping_coefficients(&self) -> [f64; 5] {
+        let su = &self.suspension;
+        [self.sleeper.c_v, self.sleeper.c_l, su.c_vertical, su.c_lateral, su.c_longitudinal]
+    }
+
+    /// Sliding speed of the wheelset from its yaw angle, V = ψ v, m/s.
+    pub fn sliding_speed(&self) -> f64 {
+        self.vehicle.yaw_angle_deg.to_radians() * self.speed()
+    }
+
+    /// μ and α = dμ/dV at the sliding speed: the velocity law's values when
+    /// it is enabled, else the constant `friction.mu` with α = 0.
+    pub fn friction_at_slip(&self) -> FrictionAtSlip {
+        let v = self.sliding_speed();
+        let law = &self.friction.velocity;
+        if law.enabled {
+            FrictionAtSlip { mu: law.mu(v), slope: law.slope(v), sliding_speed: v }
+        } else {
+            FrictionAtSlip { mu: self.friction.mu, slope: 0.0, sliding_speed: v }
+        }
     }
 
     /// Normal-mode cutoff as ω², (rad/s)².
@@ -311,6 +388,21 @@ mod tests {
 
     const CURVED: &str = include_str!("../../assets/curved-r300.toml");
 
+    /// The exponential decay law against its closed form: μ(0) = μ_s,
+    /// μ(∞) = μ_k, and the slope equals a central difference of μ.
+    #[test]
+    fn friction_velocity_law_matches_its_closed_form() {
+        let law = FrictionVelocity { enabled: true, mu_static: 0.5, mu_kinetic: 0.3, decay: 6.8 };
+        assert!((law.mu(0.0) - 0.5).abs() < 1e-15 && (law.mu(1e3) - 0.3).abs() < 1e-15);
+        let (v, h) = (0.102, 1e-6);
+        let numeric = (law.mu(v + h) - law.mu(v - h)) / (2.0 * h);
+        assert!((law.slope(v) - numeric).abs() < 1e-8, "{} vs {numeric}", law.slope(v));
+        let s = Scenario::from_toml_str(CURVED, "c", &["friction.velocity.enabled=true".into()]).unwrap();
+        let at = s.friction_at_slip();
+        assert!((at.sliding_speed - 0.30f64.to_radians() * 70.0 / 3.6).abs() < 1e-12);
+        assert!(at.slope < 0.0 && at.mu > s.friction.velocity.mu_kinetic);
+    }
+
     #[test]
     fn shipped_scenarios_parse() {
         for text in [CURVED, include_str!("../../assets/curved-r300-damped.toml"), include_str!("../../assets/straight.toml")] {
@@ -343,6 +435,8 @@ mod tests {
         let missing = CURVED.replace("k_v = ", "# k_v = ");
         let e = Scenario::from_toml_str(&missing, "c", &[]).unwrap_err().to_string();
         assert!(e.contains("sleeper") && e.contains("k_v") && !e.contains('\n'), "{e}");
+        let e = Scenario::from_toml_str(CURVED, "c", &["friction.velocity.decay=-1".into()]).unwrap_err().to_string();
+        assert!(e.contains("friction.velocity.decay") && !e.contains('\n'), "{e}");
         let e = Scenario::from_toml_str("name = [", "broken.toml", &[]).unwrap_err().to_string();
         assert!(e.contains("broken.toml") && e.contains("line 1"), "{e}");
     }

@@ -38,15 +38,32 @@ pub enum StaticsError {
     LiftOff { side: &'static str, force: f64 },
 }
 
-/// Solves the y–z balance of the wheelset. `contact_points` and
-/// `journal_points` are used only for the roll-moment residual.
+/// The inputs of the static step, kept with the model so that N can be
+/// solved again for another μ (the complex step's α N term needs it).
+#[derive(Clone, Debug)]
+pub struct StaticProblem {
+    pub scenario: Scenario,
+    pub frames: [ContactFrame; 2],
+    pub contact_points: [DVec3; 2],
+    pub journal_points: [DVec3; 2],
+}
+
+impl StaticProblem {
+    pub fn solve(&self, mu: f64) -> Result<StaticContactForces, StaticsError> {
+        contact_forces(&self.scenario, mu, &self.frames, &self.contact_points, &self.journal_points)
+    }
+}
+
+/// Solves the y–z balance of the wheelset for friction coefficient μ.
+/// `contact_points` and `journal_points` are used only for the roll-moment
+/// residual.
 pub fn contact_forces(
     scenario: &Scenario,
+    mu: f64,
     frames: &[ContactFrame; 2],
     contact_points: &[DVec3; 2],
     journal_points: &[DVec3; 2],
 ) -> Result<StaticContactForces, StaticsError> {
-    let mu = scenario.friction.mu;
     let s = &scenario.suspension;
     let journal_forces = [
         DVec3::new(0.0, s.force_lateral_left, -s.force_vertical_left),
@@ -98,7 +115,7 @@ mod tests {
         let frames = [contact_frame(&s, Side::Left).unwrap(), contact_frame(&s, Side::Right).unwrap()];
         let p = [DVec3::new(0.0, 0.7, -0.42), DVec3::new(0.0, -0.75, -0.42)];
         let j = [DVec3::new(0.0, 0.875, 0.0), DVec3::new(0.0, -0.875, 0.0)];
-        let f = contact_forces(&s, &frames, &p, &j).unwrap();
+        let f = contact_forces(&s, s.friction.mu, &frames, &p, &j).unwrap();
         assert!((f.normal[0] - 137.8e3).abs() < 0.2e3, "{:?}", f.normal);
         assert!((f.normal[1] - 51.96e3).abs() < 0.2e3, "{:?}", f.normal);
     }
@@ -109,7 +126,7 @@ mod tests {
         let frames = [contact_frame(&s, Side::Left).unwrap(), contact_frame(&s, Side::Right).unwrap()];
         let p = [DVec3::new(0.0, 0.75, -0.42), DVec3::new(0.0, -0.75, -0.42)];
         let j = [DVec3::new(0.0, 0.875, 0.0), DVec3::new(0.0, -0.875, 0.0)];
-        let f = contact_forces(&s, &frames, &p, &j).unwrap();
+        let f = contact_forces(&s, s.friction.mu, &frames, &p, &j).unwrap();
         // Symmetric: N cos δ = 100 kN on each side, friction purely longitudinal.
         let expect = 100e3 / 4.26f64.to_radians().cos();
         for n in f.normal {

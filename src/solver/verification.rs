@@ -91,7 +91,7 @@ fn free_wheelset_frequencies(controls: &super::wheelset::MeshControls, count: us
     let wheelset = build_wheelset(&geometry, controls, contacts).unwrap();
     let mut assembler = Assembler::new(3 * wheelset.mesh.nodes.len());
     assembler.add_solid_mesh(&wheelset.mesh, &Material::default()).unwrap();
-    let matrices = assembler.finish();
+    let matrices = assembler.finish([0.0; super::assembly::DamperGroup::COUNT]);
     let tau = 2.0 * std::f64::consts::PI;
     let mut cutoff_hz = 800.0;
     loop {

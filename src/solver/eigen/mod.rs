@@ -6,15 +6,19 @@
 //!   each slice is solved by shift-invert block Lanczos about a shift inside it, slices in parallel.
 //!   A slice whose Lanczos run does not find exactly its Sturm count is an error, never a warning;
 //!   [`verify_sturm`] repeats the global check on any result.
+//! - [`residual_modes`]: static-correction Ritz vectors that complete a truncated modal basis for
+//!   given loads.
 pub mod dense;
 mod lanczos;
 mod ldlt;
 mod pencil;
+mod residual;
 mod slicing;
 #[cfg(test)]
 mod test_problems;
 
 pub use ldlt::count_below;
+pub use residual::residual_modes;
 pub use slicing::{
     modes_below, modes_below_with_report, verify_sturm, LanczosOptions, NormalModes, SliceReport, SolveReport,
 };

@@ -1,0 +1,196 @@
+//! `railmodes export`: PNG frames (and a GIF) of one cycle of a complex mode,
+//! rendered off-screen, from a scenario solved here or from a `solve --json`
+//! file.
+
+use std::path::Path;
+
+use clap::Args;
+use faer::c64;
+
+use super::solve::band_for;
+use crate::render::{write_frames, FrameSettings, ModeScene, Renderer, View, ViewPreset};
+use crate::solver::analysis::{Analysis, Shapes};
+use crate::solver::model::Model;
+use crate::solver::scenario::Scenario;
+use crate::solver::stability::SolveParameters;
+use crate::solver::timings::Timings;
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Scenario file (TOML) to solve; or give --json.
+    #[arg(long, conflicts_with = "json")]
+    pub scenario: Option<String>,
+    /// Override a scenario value by its dotted key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "scenario")]
+    pub overrides: Vec<String>,
+    /// A solution written by `railmodes solve --json` (its mode shapes are drawn).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<String>,
+    /// The K-th mode: by rising frequency in the band when solving, or the
+    /// K-th mode with a shape in the JSON file (1-based).
+    #[arg(long, conflicts_with = "most_unstable")]
+    pub mode: Option<usize>,
+    /// The mode with the most negative damping ratio.
+    #[arg(long)]
+    pub most_unstable: bool,
+    /// Frequency band, Hz, as MIN:MAX (when solving).
+    #[arg(long, default_value = "20:1200")]
+    pub band: String,
+    /// Frames over one cycle.
+    #[arg(long, default_value_t = 24)]
+    pub frames: usize,
+    /// Image size as WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720")]
+    pub size: String,
+    /// Camera: contact-left, contact-right, wheelset, side, end, track.
+    #[arg(long, default_value = "wheelset")]
+    pub view: String,
+    /// Times the automatic amplitude (largest displacement 5 % of the wheel radius).
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    /// Output directory for the PNG frames (new or empty).
+    #[arg(long)]
+    pub out: String,
+    /// Also write an animated GIF of the cycle.
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<String>,
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--size expects WIDTHxHEIGHT in pixels (e.g. 1280x720), got `{text}`");
+    let (w, h) = text.split_once('x').ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// A mode to draw: its shape on the model's DOFs and its caption values.
+struct Chosen {
+    model: Model,
+    shape: Vec<c64>,
+    frequency_hz: f64,
+    damping_ratio: f64,
+    growth_per_radian: f64,
+}
+
+pub fn run(args: &ExportArgs) -> Result<(), String> {
+    let (width, height) = parse_size(&args.size)?;
+    let view = ViewPreset::from_name(&args.view).ok_or_else(|| {
+        let names: Vec<&str> = ViewPreset::ALL.iter().map(|v| v.name()).collect();
+        format!("--view `{}` is unknown; views: {}", args.view, names.join(", "))
+    })?;
+    if !(args.scale.is_finite() && args.scale > 0.0) {
+        return Err(format!("--scale must be a positive number, got {}", args.scale));
+    }
+    if args.mode.is_none() && !args.most_unstable {
+        return Err("choose the mode to draw: --mode K or --most-unstable".into());
+    }
+    if args.mode == Some(0) {
+        return Err("--mode counts from 1".into());
+    }
+    // The renderer first: no adapter is a one-line error before any solve.
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    let chosen = match (&args.scenario, &args.json) {
+        (Some(path), None) => solve_mode(path, args)?,
+        (None, Some(path)) => mode_from_json(path, args)?,
+        _ => return Err("give a scenario to solve (--scenario FILE) or a solution (--json FILE)".into()),
+    };
+    let mut scene = ModeScene::new(&chosen.model);
+    scene.set_mode(&chosen.shape).map_err(|e| e.to_string())?;
+    let settings = FrameSettings {
+        scale_factor: args.scale,
+        growth_per_radian: chosen.growth_per_radian,
+        view: View::Preset(view),
+        width,
+        height,
+        ..Default::default()
+    };
+    let report = write_frames(&mut renderer, &scene, &settings, args.frames, Path::new(&args.out), args.gif.as_deref().map(Path::new))
+        .map_err(|e| e.to_string())?;
+    say!(
+        "mode {:.3} Hz, zeta {:.5}: wrote {} frames ({}x{}, view {}) into {}, {:.1} ms per frame (render + readback + PNG)",
+        chosen.frequency_hz,
+        chosen.damping_ratio,
+        report.files.len(),
+        width,
+        height,
+        view.name(),
+        args.out,
+        1e3 * report.per_frame_seconds
+    );
+    if let Some(gif) = &report.gif {
+        say!("wrote {} ({:.2} s)", gif.display(), report.gif_seconds);
+    }
+    Ok(())
+}
+
+fn solve_mode(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
+    let scenario = Scenario::load(path, &args.overrides).map_err(|e| e.to_string())?;
+    let band = band_for(&args.band, &scenario)?;
+    let analysis = Analysis::run(&scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
+    let parameters = SolveParameters::from_scenario(&scenario);
+    let solution = analysis.solve(&parameters, band, Shapes::None, &mut Timings::default()).map_err(|e| e.to_string())?;
+    let eigenvalue = match args.mode {
+        Some(k) => {
+            let mut by_frequency = solution.eigenvalues.clone();
+            by_frequency.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+            *by_frequency
+                .get(k - 1)
+                .ok_or_else(|| format!("--mode {k}: only {} modes in the band", by_frequency.len()))?
+        }
+        None => *solution.eigenvalues.first().ok_or("no mode in the band")?,
+    };
+    let pencil = analysis.stability.pencil(&parameters).map_err(|e| e.to_string())?;
+    let mode = analysis
+        .stability
+        .mode(&analysis.model, &analysis.tied, &parameters, &pencil, &eigenvalue)
+        .map_err(|e| e.to_string())?;
+    Ok(Chosen {
+        shape: mode.shape,
+        frequency_hz: eigenvalue.frequency_hz,
+        damping_ratio: eigenvalue.damping_ratio,
+        growth_per_radian: eigenvalue.real / eigenvalue.imag,
+        model: analysis.model,
+    })
+}
+
+fn mode_from_json(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
+    let file: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{path}: not JSON: {e}"))?;
+    if file["format"] != crate::export::solution::SOLUTION_FORMAT {
+        return Err(format!("{path}: not a `railmodes solve --json` file (format {})", file["format"]));
+    }
+    let scenario: Scenario =
+        serde_json::from_value(file["scenario"].clone()).map_err(|e| format!("{path}: scenario: {e}"))?;
+    let modes = file["modes"].as_array().filter(|m| !m.is_empty()).ok_or(format!("{path}: holds no mode shapes"))?;
+    let mode = match args.mode {
+        Some(k) => modes.get(k - 1).ok_or_else(|| format!("--mode {k}: {path} holds {} mode shapes", modes.len()))?,
+        None => modes
+            .iter()
+            .min_by(|a, b| a["damping_ratio"].as_f64().unwrap_or(0.0).total_cmp(&b["damping_ratio"].as_f64().unwrap_or(0.0)))
+            .expect("non-empty"),
+    };
+    let numbers = |key: &str| -> Result<Vec<f64>, String> {
+        mode[key]
+            .as_array()
+            .ok_or(format!("{path}: mode without {key}"))?
+            .iter()
+            .map(|v| v.as_f64().ok_or(format!("{path}: {key} holds a non-number")))
+            .collect()
+    };
+    let (re, im) = (numbers("shape_re")?, numbers("shape_im")?);
+    let model = Model::build(&scenario).map_err(|e| e.to_string())?;
+    if re.len() != model.ndof || im.len() != model.ndof {
+        return Err(format!("{path}: shapes have {} values, the scenario's model has {} DOFs", re.len(), model.ndof));
+    }
+    let value = |key: &str| mode[key].as_f64().unwrap_or(f64::NAN);
+    Ok(Chosen {
+        shape: re.iter().zip(&im).map(|(&a, &b)| c64::new(a, b)).collect(),
+        frequency_hz: value("frequency_hz"),
+        damping_ratio: value("damping_ratio"),
+        growth_per_radian: value("real") / value("imag"),
+        model,
+    })
+}

@@ -1,0 +1,175 @@
+//! A complex solve as files: `--json` (everything a viewer or another tool
+//! needs: the scenario, the eigenvalues, the mode shapes on the model's DOFs
+//! and the model's geometry) and `--csv` (the table of modes in the band).
+//! The fields are described in docs/formats.md.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::output::{write_atomic, OutputError};
+use crate::solver::analysis::{Analysis, ComplexSolution};
+use crate::solver::model::{ContactPair, Model, Part};
+use crate::solver::scenario::Scenario;
+use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
+use crate::solver::statics::StaticContactForces;
+
+/// Identifies the JSON layout; bumped when a field changes meaning.
+pub const SOLUTION_FORMAT: &str = "railmodes-solution/1";
+
+/// The CSV header, one row per eigenvalue in the band.
+pub const CSV_HEADER: &str = "frequency_hz,damping_ratio,real,imag,wavelength_m,unstable,high_rail_share,low_rail_share,wheelset_share,normal_force_left_abs,normal_force_right_abs";
+
+#[derive(Serialize)]
+struct SolutionFile<'a> {
+    format: &'static str,
+    scenario: &'a Scenario,
+    parameters: &'a SolveParameters,
+    band: (f64, f64),
+    zeta_threshold: f64,
+    statics: &'a StaticContactForces,
+    projected_on: usize,
+    eigenvalues: Vec<EigenvalueRow<'a>>,
+    modes: Vec<ModeFile<'a>>,
+    geometry: Geometry<'a>,
+}
+
+#[derive(Serialize)]
+struct EigenvalueRow<'a> {
+    #[serde(flatten)]
+    eigenvalue: &'a ComplexEigenvalue,
+    unstable: bool,
+}
+
+#[derive(Serialize)]
+struct ModeFile<'a> {
+    #[serde(flatten)]
+    eigenvalue: &'a ComplexEigenvalue,
+    unstable: bool,
+    /// Kinetic energy shares.
+    high_rail: f64,
+    low_rail: f64,
+    wheelset: f64,
+    /// ΔN at [left, right] as [re, im], N per metre of largest displacement.
+    normal_force: [[f64; 2]; 2],
+    /// The shape on every DOF of the model (full numbering).
+    shape_re: Vec<f64>,
+    shape_im: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct Geometry<'a> {
+    ndof: usize,
+    /// Undeformed node positions, m.
+    positions: Vec<[f64; 3]>,
+    /// First DOF of each node: solid nodes own 3 (ux, uy, uz), beam nodes 6
+    /// (ux, uy, uz, rx, ry, rz).
+    first_dof: &'a [usize],
+    part: &'a [Part],
+    /// Wheelset solids (node indices, ABAQUS C3D20 / C3D15 order as in
+    /// `solver::solid`).
+    hex20: &'a [[usize; 20]],
+    wedge15: &'a [[usize; 15]],
+    rails: Vec<RailGeometry<'a>>,
+    contacts: &'a [ContactPair; 2],
+}
+
+#[derive(Serialize)]
+struct RailGeometry<'a> {
+    side: crate::solver::contact::Side,
+    nodes: &'a [usize],
+    /// The canted profile frame: profile y′ and z′ in global axes.
+    lateral: [f64; 3],
+    vertical: [f64; 3],
+}
+
+fn geometry(model: &Model) -> Geometry<'_> {
+    Geometry {
+        ndof: model.ndof,
+        positions: model.positions.iter().map(|p| p.to_array()).collect(),
+        first_dof: &model.first_dof,
+        part: &model.part,
+        hex20: &model.wheelset.mesh.hex20,
+        wedge15: &model.wheelset.mesh.wedge15,
+        rails: model
+            .rails
+            .iter()
+            .map(|r| RailGeometry {
+                side: r.side,
+                nodes: &r.nodes,
+                lateral: r.frame.lateral.to_array(),
+                vertical: r.frame.vertical.to_array(),
+            })
+            .collect(),
+        contacts: &model.contacts,
+    }
+}
+
+fn mode_file(mode: &ComplexMode, zeta: f64) -> ModeFile<'_> {
+    ModeFile {
+        eigenvalue: &mode.eigenvalue,
+        unstable: mode.eigenvalue.damping_ratio < zeta,
+        high_rail: mode.location[Part::HighRail.index()],
+        low_rail: mode.location[Part::LowRail.index()],
+        wheelset: mode.location[Part::Wheelset.index()],
+        normal_force: mode.normal_force.map(|z| [z.re, z.im]),
+        shape_re: mode.shape.iter().map(|z| z.re).collect(),
+        shape_im: mode.shape.iter().map(|z| z.im).collect(),
+    }
+}
+
+/// Writes the solution as JSON (atomically).
+pub fn solution_json(path: &Path, analysis: &Analysis, solution: &ComplexSolution, zeta: f64) -> Result<(), OutputError> {
+    let model = &analysis.model;
+    let file = SolutionFile {
+        format: SOLUTION_FORMAT,
+        scenario: &model.scenario,
+        parameters: &solution.parameters,
+        band: solution.band,
+        zeta_threshold: zeta,
+        statics: &model.static_problem.solve(solution.parameters.mu).unwrap_or(model.statics),
+        projected_on: solution.projected_on,
+        eigenvalues: solution
+            .eigenvalues
+            .iter()
+            .map(|e| EigenvalueRow { eigenvalue: e, unstable: e.damping_ratio < zeta })
+            .collect(),
+        modes: solution.modes.iter().map(|m| mode_file(m, zeta)).collect(),
+        geometry: geometry(model),
+    };
+    write_atomic(path, |w| serde_json::to_writer(&mut *w, &file).map_err(std::io::Error::other))
+}
+
+/// Writes the table of eigenvalues as CSV (atomically); the shape columns
+/// are empty for modes without a computed shape.
+pub fn solution_csv(path: &Path, solution: &ComplexSolution, zeta: f64) -> Result<(), OutputError> {
+    write_atomic(path, |w| {
+        writeln!(w, "{CSV_HEADER}")?;
+        for e in &solution.eigenvalues {
+            let mode = solution.modes.iter().find(|m| m.eigenvalue == *e);
+            let shape = match mode {
+                Some(m) => format!(
+                    "{},{},{},{},{}",
+                    m.location[0],
+                    m.location[1],
+                    m.location[2],
+                    m.normal_force[0].norm(),
+                    m.normal_force[1].norm()
+                ),
+                None => ",,,,".to_string(),
+            };
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{shape}",
+                e.frequency_hz,
+                e.damping_ratio,
+                e.real,
+                e.imag,
+                e.wavelength,
+                e.damping_ratio < zeta
+            )?;
+        }
+        Ok(())
+    })
+}

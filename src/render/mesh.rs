@@ -1,0 +1,425 @@
+//! CPU scene geometry: the triangles and ghost edges that are drawn, and for
+//! every vertex how its displacement follows from the model's DOFs.
+//!
+//! The surface is built once per model. A vertex stores its undeformed
+//! position and two surface tangents A, B (outward normal A × B); its
+//! [`Interpolation`] gives the displacement u and the derivatives ∂u/∂a,
+//! ∂u/∂b along the same parameters, so the GPU can deform the tangents with
+//! the mode and light the deformed surface exactly (to first order).
+
+use std::ops::Range;
+
+use bytemuck::{Pod, Zeroable};
+use glam::{DVec3, Vec3};
+
+use crate::solver::model::Model;
+use crate::solver::track::RailLayout;
+
+use super::rails::add_rails;
+use super::solid_faces::add_wheelset;
+
+/// What a vertex is, for its colour: modal surfaces take the colour map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum SurfaceKind {
+    /// Wheelset and rails: deformed by the mode, coloured by the colour map.
+    Modal = 0,
+    /// Sleepers: static blocks.
+    Sleeper = 1,
+    /// The ground plane.
+    Ground = 2,
+}
+
+/// Per-vertex static data, as the vertex shader reads it (buffer slot 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct StaticVertex {
+    pub position: [f32; 3],
+    pub tangent_a: [f32; 3],
+    pub tangent_b: [f32; 3],
+    pub surface: u32,
+}
+
+/// Per-vertex mode data (buffer slot 1): Re and Im of u, ∂u/∂a and ∂u/∂b,
+/// per unit of the mode vector (the shader applies the scale).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ModalVertex {
+    pub re_u: [f32; 3],
+    pub im_u: [f32; 3],
+    pub re_da: [f32; 3],
+    pub im_da: [f32; 3],
+    pub re_db: [f32; 3],
+    pub im_db: [f32; 3],
+}
+
+/// Displacement of a vertex and its derivatives along the tangents A and B.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LocalDisplacement {
+    pub u: DVec3,
+    pub du_a: DVec3,
+    pub du_b: DVec3,
+}
+
+/// How a vertex's displacement follows from the model's DOF vector.
+#[derive(Clone, Debug)]
+pub enum Interpolation {
+    /// Not moved by the mode (sleepers, ground).
+    Fixed,
+    /// A point of a quadratic solid face: u = Σ Nₖ uₖ over the face nodes,
+    /// each with its first DOF (ux, uy, uz follow), shape value and the
+    /// shape derivatives along the face parameters a, b.
+    Solid { first_dofs: [usize; 8], count: usize, n: [f64; 8], dn_a: [f64; 8], dn_b: [f64; 8] },
+    /// A point of a rail cross-section on its beam element (nodes with first
+    /// DOFs `first_dofs`, length `length`, along +x) at ξ ∈ [0, 1]. The
+    /// section moves rigidly: u + θ × r, with `offset` r from the beam axis
+    /// and `offset_a` = ∂r/∂a along the outline; b is x itself.
+    Beam { first_dofs: [usize; 2], length: f64, xi: f64, offset: DVec3, offset_a: DVec3 },
+}
+
+impl Interpolation {
+    /// Evaluates the displacement from a real DOF vector (Re or Im of a mode).
+    pub fn evaluate(&self, dofs: &[f64]) -> LocalDisplacement {
+        match self {
+            Interpolation::Fixed => LocalDisplacement::default(),
+            Interpolation::Solid { first_dofs, count, n, dn_a, dn_b } => {
+                let mut out = LocalDisplacement::default();
+                for k in 0..*count {
+                    let d = first_dofs[k];
+                    let node = DVec3::new(dofs[d], dofs[d + 1], dofs[d + 2]);
+                    out.u += n[k] * node;
+                    out.du_a += dn_a[k] * node;
+                    out.du_b += dn_b[k] * node;
+                }
+                out
+            }
+            Interpolation::Beam { first_dofs, length, xi, offset, offset_a } => {
+                let node = |i: usize| -> [f64; 6] { std::array::from_fn(|k| dofs[first_dofs[i] + k]) };
+                let section = beam_section_motion(node(0), node(1), *length, *xi);
+                LocalDisplacement {
+                    u: section.u + section.theta.cross(*offset),
+                    du_a: section.theta.cross(*offset_a),
+                    du_b: section.du_dx + section.dtheta_dx.cross(*offset),
+                }
+            }
+        }
+    }
+}
+
+/// Axis displacement and section rotation of a beam element at ξ, with their
+/// x-derivatives.
+struct SectionMotion {
+    u: DVec3,
+    theta: DVec3,
+    du_dx: DVec3,
+    dtheta_dx: DVec3,
+}
+
+/// Interpolates a beam element along +x between node values (ux, uy, uz,
+/// rx, ry, rz) at ξ = 0 and 1, as the beam shape functions do: cubic
+/// Hermite for the transverse displacements with the rotations as slopes
+/// (uy′ = rz, uz′ = −ry), linear for extension and twist. The section
+/// rotations inside follow from the slopes, so the drawn axis is C¹ across
+/// elements. (The Timoshenko element's shear terms change its internal shape
+/// by O(Φ), under 1 % for 50 mm rail elements; ignored for drawing.)
+fn beam_section_motion(a: [f64; 6], b: [f64; 6], length: f64, xi: f64) -> SectionMotion {
+    let (x2, x3) = (xi * xi, xi * xi * xi);
+    // Hermite basis and its first and second derivatives with respect to x.
+    let h = [1.0 - 3.0 * x2 + 2.0 * x3, length * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, length * (x3 - x2)];
+    let dh = [
+        (-6.0 * xi + 6.0 * x2) / length,
+        1.0 - 4.0 * xi + 3.0 * x2,
+        (6.0 * xi - 6.0 * x2) / length,
+        3.0 * x2 - 2.0 * xi,
+    ];
+    let ddh = [
+        (-6.0 + 12.0 * xi) / (length * length),
+        (-4.0 + 6.0 * xi) / length,
+        (6.0 - 12.0 * xi) / (length * length),
+        (6.0 * xi - 2.0) / length,
+    ];
+    let hermite = |basis: &[f64; 4], va: f64, sa: f64, vb: f64, sb: f64| {
+        basis[0] * va + basis[1] * sa + basis[2] * vb + basis[3] * sb
+    };
+    // Transverse values with their slopes: v = uy (slope rz), w = uz (slope −ry).
+    let v = |basis: &[f64; 4]| hermite(basis, a[1], a[5], b[1], b[5]);
+    let w = |basis: &[f64; 4]| hermite(basis, a[2], -a[4], b[2], -b[4]);
+    let linear = |k: usize| (a[k] + xi * (b[k] - a[k]), (b[k] - a[k]) / length);
+    let (ux, dux) = linear(0);
+    let (rx, drx) = linear(3);
+    SectionMotion {
+        u: DVec3::new(ux, v(&h), w(&h)),
+        theta: DVec3::new(rx, -w(&dh), v(&dh)),
+        du_dx: DVec3::new(dux, v(&dh), w(&dh)),
+        dtheta_dx: DVec3::new(drx, -w(&ddh), v(&ddh)),
+    }
+}
+
+/// Places in the scene that the camera presets frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Landmarks {
+    /// Wheel–rail contact points [left (high rail), right (low rail)], m.
+    pub contacts: [DVec3; 2],
+    /// Rolling radius: mean distance of the contact points from the axle axis, m.
+    pub wheel_radius: f64,
+    /// Largest distance of a wheelset node from the axle axis (flange tips), m.
+    pub flange_radius: f64,
+    /// Lateral extent of the wheelset (journal ends), m.
+    pub wheelset_y: [f64; 2],
+    /// Rail length, m, and the lateral position of the track centre line.
+    pub rail_length: f64,
+    pub track_centre_y: f64,
+    /// Height of the ground plane, m.
+    pub ground_z: f64,
+}
+
+/// Drawable geometry of a model: vertices, surface triangles, ghost edges.
+#[derive(Clone, Debug)]
+pub struct SceneGeometry {
+    pub vertices: Vec<StaticVertex>,
+    pub interpolation: Vec<Interpolation>,
+    /// Triangle list, counter-clockwise seen from outside.
+    pub triangles: Vec<u32>,
+    /// Line list of the undeformed feature edges (element edges of the
+    /// wheelset surface, profile creases along the rails).
+    pub edges: Vec<u32>,
+    /// Parts of the index lists with their undeformed bounds, so that a
+    /// frame draws only what its camera can see.
+    pub chunks: Vec<Chunk>,
+    pub landmarks: Landmarks,
+    /// DOF count of the model the interpolation refers to.
+    pub ndof: usize,
+}
+
+/// A contiguous run of triangles and ghost edges and the box that holds
+/// their undeformed vertices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chunk {
+    pub triangles: Range<u32>,
+    pub edges: Range<u32>,
+    pub low: Vec3,
+    pub high: Vec3,
+}
+
+/// Where a chunk's indices start (from [`SceneGeometry::begin_chunk`]).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ChunkStart {
+    triangles: u32,
+    edges: u32,
+}
+
+/// Sleeper block size not given by the scenario: a standard concrete
+/// sleeper's length and depth, m (only drawn, not modelled).
+const SLEEPER_LENGTH: f64 = 2.6;
+const SLEEPER_DEPTH: f64 = 0.2;
+/// Rail pad between rail foot and sleeper, m (drawn gap).
+const PAD_THICKNESS: f64 = 0.01;
+
+impl SceneGeometry {
+    /// The wheelset surface, both rails over their full length, sleepers and ground.
+    pub fn new(model: &Model) -> SceneGeometry {
+        let mut geometry = SceneGeometry {
+            vertices: Vec::new(),
+            interpolation: Vec::new(),
+            triangles: Vec::new(),
+            edges: Vec::new(),
+            chunks: Vec::new(),
+            landmarks: landmarks(model),
+            ndof: model.ndof,
+        };
+        let start = geometry.begin_chunk();
+        add_wheelset(&mut geometry, model);
+        geometry.end_chunk(start);
+        add_rails(&mut geometry, model);
+        let start = geometry.begin_chunk();
+        add_sleepers_and_ground(&mut geometry, model);
+        geometry.end_chunk(start);
+        geometry
+    }
+
+    /// Marks the start of a chunk at the current ends of the index lists.
+    pub(super) fn begin_chunk(&self) -> ChunkStart {
+        ChunkStart { triangles: self.triangles.len() as u32, edges: self.edges.len() as u32 }
+    }
+
+    /// Closes the chunk begun at `start` (if it has any indices) with the
+    /// bounds of the vertices it uses.
+    pub(super) fn end_chunk(&mut self, start: ChunkStart) {
+        let triangles = start.triangles..self.triangles.len() as u32;
+        let edges = start.edges..self.edges.len() as u32;
+        let used = self.triangles[triangles.start as usize..].iter().chain(&self.edges[edges.start as usize..]);
+        let (low, high) = used.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &i| {
+            let p = Vec3::from_array(self.vertices[i as usize].position);
+            (lo.min(p), hi.max(p))
+        });
+        if low.cmple(high).all() {
+            self.chunks.push(Chunk { triangles, edges, low, high });
+        }
+    }
+
+    /// Appends a vertex and returns its index.
+    pub(super) fn push(
+        &mut self,
+        position: DVec3,
+        tangent_a: DVec3,
+        tangent_b: DVec3,
+        surface: SurfaceKind,
+        interpolation: Interpolation,
+    ) -> u32 {
+        let index = self.vertices.len() as u32;
+        self.vertices.push(StaticVertex {
+            position: position.as_vec3().to_array(),
+            tangent_a: tangent_a.as_vec3().to_array(),
+            tangent_b: tangent_b.as_vec3().to_array(),
+            surface: surface as u32,
+        });
+        self.interpolation.push(interpolation);
+        index
+    }
+
+    /// Static axis-aligned box (flat-shaded, one quad per face).
+    fn push_box(&mut self, low: DVec3, high: DVec3, surface: SurfaceKind) {
+        let size = high - low;
+        // Each face: a corner and two edge vectors whose cross product points outward.
+        let faces = [
+            (low, DVec3::Y * size.y, DVec3::X * size.x), // bottom (−z)
+            (DVec3::new(low.x, low.y, high.z), DVec3::X * size.x, DVec3::Y * size.y), // top (+z)
+            (low, DVec3::X * size.x, DVec3::Z * size.z), // −y
+            (DVec3::new(low.x, high.y, low.z), DVec3::Z * size.z, DVec3::X * size.x), // +y
+            (low, DVec3::Z * size.z, DVec3::Y * size.y), // −x
+            (DVec3::new(high.x, low.y, low.z), DVec3::Y * size.y, DVec3::Z * size.z), // +x
+        ];
+        for (corner, a, b) in faces {
+            self.push_quad(corner, a, b, surface);
+        }
+    }
+
+    /// Static parallelogram corner, corner + a, corner + a + b, corner + b.
+    fn push_quad(&mut self, corner: DVec3, a: DVec3, b: DVec3, surface: SurfaceKind) {
+        let (ta, tb) = (a.normalize(), b.normalize());
+        let first = self.vertices.len() as u32;
+        for p in [corner, corner + a, corner + a + b, corner + b] {
+            self.push(p, ta, tb, surface, Interpolation::Fixed);
+        }
+        self.triangles.extend([first, first + 1, first + 2, first, first + 2, first + 3]);
+    }
+
+    /// Per-vertex Re/Im data of a complex mode given as its real and
+    /// imaginary DOF vectors (each of length `ndof`).
+    pub fn modal_vertices(&self, re: &[f64], im: &[f64]) -> Vec<ModalVertex> {
+        let f = |v: DVec3| v.as_vec3().to_array();
+        self.interpolation
+            .iter()
+            .map(|interp| {
+                let (r, i) = (interp.evaluate(re), interp.evaluate(im));
+                ModalVertex {
+                    re_u: f(r.u),
+                    im_u: f(i.u),
+                    re_da: f(r.du_a),
+                    im_da: f(i.du_a),
+                    re_db: f(r.du_b),
+                    im_db: f(i.du_b),
+                }
+            })
+            .collect()
+    }
+
+    /// Position of vertex `index`, m.
+    pub fn position(&self, index: usize) -> Vec3 {
+        Vec3::from_array(self.vertices[index].position)
+    }
+}
+
+/// Largest |Re(φ e^{iθ})| over θ of a vertex's displacement, in closed form:
+/// the larger singular value of [Re u, Im u].
+pub fn envelope(re: Vec3, im: Vec3) -> f32 {
+    let (a, b, c) = (re.length_squared(), im.length_squared(), re.dot(im));
+    (0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt()).sqrt()
+}
+
+fn landmarks(model: &Model) -> Landmarks {
+    let axis_distance = |p: DVec3| (p.x * p.x + p.z * p.z).sqrt();
+    let contacts = model.contacts.each_ref().map(|c| c.point);
+    let nodes = &model.wheelset.mesh.nodes;
+    let flange_radius = nodes.iter().map(|&p| axis_distance(p)).fold(0.0, f64::max);
+    let (y_min, y_max) =
+        nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+    Landmarks {
+        contacts,
+        wheel_radius: 0.5 * (axis_distance(contacts[0]) + axis_distance(contacts[1])),
+        flange_radius,
+        wheelset_y: [y_min, y_max],
+        rail_length: model.scenario.track.rail_length,
+        track_centre_y: 0.5 * (model.rails[0].axis_origin.y + model.rails[1].axis_origin.y),
+        ground_z: sleeper_top(model) - SLEEPER_DEPTH * 0.75,
+    }
+}
+
+/// Height of the sleeper tops: a pad below the lower rail foot.
+fn sleeper_top(model: &Model) -> f64 {
+    let foot = model.profile.foot_bottom();
+    model
+        .rails
+        .iter()
+        .map(|rail| {
+            let centre = glam::DVec2::new(rail.profile_centroid.x, foot) - rail.profile_centroid;
+            (rail.axis_origin + rail.frame.to_global(centre)).z
+        })
+        .fold(f64::INFINITY, f64::min)
+        - PAD_THICKNESS
+}
+
+/// One sleeper block under both rails at every support, and the ground
+/// (ballast) plane that they sit in.
+fn add_sleepers_and_ground(geometry: &mut SceneGeometry, model: &Model) {
+    let track = &model.scenario.track;
+    let layout = RailLayout::new(&model.scenario);
+    let top = sleeper_top(model);
+    let yc = geometry.landmarks.track_centre_y;
+    for support in &layout.supports {
+        let half = DVec3::new(track.sleeper_width / 2.0, SLEEPER_LENGTH / 2.0, 0.0);
+        let centre = DVec3::new(support.x, yc, top);
+        geometry.push_box(centre - half - DVec3::Z * SLEEPER_DEPTH, centre + half, SurfaceKind::Sleeper);
+    }
+    let margin = 2.0;
+    let (length, width) = (track.rail_length + 2.0 * margin, 4.0 * SLEEPER_LENGTH);
+    let corner = DVec3::new(-length / 2.0, yc - width / 2.0, geometry.landmarks.ground_z);
+    geometry.push_quad(corner, DVec3::X * length, DVec3::Y * width, SurfaceKind::Ground);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A beam bent into an exact cubic v(x) = c x³ (and w = −v) takes the
+    /// cubic exactly from its nodal values and slopes: Hermite interpolation
+    /// reproduces cubics, with rotation = slope and curvature v″ = 6 c x.
+    #[test]
+    fn beam_interpolation_reproduces_a_cubic_closed_form() {
+        let (c, length, x0) = (0.7, 0.05, 0.3);
+        let v = |x: f64| c * x * x * x;
+        let dv = |x: f64| 3.0 * c * x * x;
+        let node = |x: f64| [0.1 * x, v(x), -v(x), 0.02 * x, dv(x), dv(x)];
+        for xi in [0.0, 0.25, 0.6, 1.0] {
+            let m = beam_section_motion(node(x0), node(x0 + length), length, xi);
+            let x = x0 + xi * length;
+            assert!((m.u - DVec3::new(0.1 * x, v(x), -v(x))).length() < 1e-14);
+            assert!((m.theta - DVec3::new(0.02 * x, dv(x), dv(x))).length() < 1e-13);
+            assert!((m.du_dx - DVec3::new(0.1, dv(x), -dv(x))).length() < 1e-12);
+            assert!((m.dtheta_dx - DVec3::new(0.02, 6.0 * c * x, 6.0 * c * x)).length() < 1e-9, "{xi}");
+        }
+    }
+
+    /// The closed-form envelope equals a brute-force maximum over θ.
+    #[test]
+    fn envelope_matches_sampled_maximum() {
+        let (re, im) = (Vec3::new(0.3, -1.0, 0.2), Vec3::new(0.8, 0.5, -0.4));
+        let sampled = (0..20000)
+            .map(|k| {
+                let t = k as f32 * std::f32::consts::TAU / 20000.0;
+                (re * t.cos() - im * t.sin()).length()
+            })
+            .fold(0.0, f32::max);
+        assert!((envelope(re, im) - sampled).abs() < 1e-5, "{} vs {sampled}", envelope(re, im));
+    }
+}

@@ -1,0 +1,98 @@
+//! One scenario's whole analysis, in the paper's order: the model and its
+//! static contact forces, the tied frictionless normal modes, the modal
+//! friction coupling; then any number of complex solves for new friction or
+//! damping parameters, which reuse everything before them.
+
+use serde::Serialize;
+
+use super::complex::ComplexError;
+use super::model::{Model, ModelError};
+use super::modes::{ModesError, NormalModeAnalysis, TiedSystem};
+use super::scenario::Scenario;
+use super::stability::{ComplexEigenvalue, ComplexMode, SolveParameters, Stability};
+use super::timings::Timings;
+
+/// Which eigenvalues of a solve get their complex mode shapes (one dense
+/// LU of the projected pencil each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shapes {
+    None,
+    /// The modes with ζ below this threshold.
+    Unstable(f64),
+    All,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    #[error("{0}")]
+    Modes(#[from] ModesError),
+    #[error("{0}")]
+    Complex(#[from] ComplexError),
+}
+
+/// The result of one complex solve.
+#[derive(Clone, Debug, Serialize)]
+pub struct ComplexSolution {
+    pub parameters: SolveParameters,
+    /// Frequency band of the eigenvalues, Hz.
+    pub band: (f64, f64),
+    /// Every eigenvalue in the band, most unstable first.
+    pub eigenvalues: Vec<ComplexEigenvalue>,
+    /// The modes whose shapes were asked for, in the order of `eigenvalues`.
+    #[serde(skip)]
+    pub modes: Vec<ComplexMode>,
+    /// Size of the projection basis (normal modes and static corrections).
+    pub projected_on: usize,
+}
+
+/// Everything of a scenario that friction and damping do not change.
+pub struct Analysis {
+    pub model: Model,
+    pub tied: TiedSystem,
+    pub normal: NormalModeAnalysis,
+    pub stability: Stability,
+}
+
+impl Analysis {
+    pub fn run(scenario: &Scenario, timings: &mut Timings) -> Result<Self, AnalysisError> {
+        let model = timings.time("assembly", || Model::build(scenario))?;
+        let tied = timings.time("contact ties", || TiedSystem::new(&model)).map_err(ModesError::from)?;
+        let normal = NormalModeAnalysis::run(&model, &tied, timings)?;
+        let stability = timings.time("modal friction", || Stability::new(&model, &tied, &normal)).map_err(ModesError::from)?;
+        Ok(Analysis { model, tied, normal, stability })
+    }
+
+    /// The complex eigenvalues in `band` (Hz) and the selected mode shapes.
+    pub fn solve(
+        &self,
+        parameters: &SolveParameters,
+        band: (f64, f64),
+        shapes: Shapes,
+        timings: &mut Timings,
+    ) -> Result<ComplexSolution, AnalysisError> {
+        let pencil = timings.time("projected pencil", || self.stability.pencil(parameters))?;
+        let lambdas = timings.time("complex eigenvalues", || super::complex::quadratic_eigenvalues(&pencil))?;
+        let eigenvalues = self.stability.in_band(&lambdas, band);
+        let wanted = |e: &ComplexEigenvalue| match shapes {
+            Shapes::None => false,
+            Shapes::Unstable(zeta) => e.damping_ratio < zeta,
+            Shapes::All => true,
+        };
+        let modes = timings.time("mode shapes", || {
+            eigenvalues
+                .iter()
+                .filter(|e| wanted(e))
+                .map(|e| self.stability.mode(&self.model, &self.tied, parameters, &pencil, e))
+                .collect::<Result<Vec<_>, _>>()
+        })?;
+        Ok(ComplexSolution {
+            parameters: *parameters,
+            band,
+            eigenvalues,
+            modes,
+            projected_on: self.stability.basis_size(),
+        })
+    }
+}

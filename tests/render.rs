@@ -1,0 +1,485 @@
+//! Off-screen rendering of complex mode shapes (lavapipe in CI): content,
+//! phase, determinism against a golden image, the pixel a displaced vertex
+//! lands on, export, and the error without a GPU.
+//!
+//! The modes here are synthetic, analytic fields with consistent beam
+//! rotations, until the solver's complex modes are wired in. Images are
+//! written under the target directory's test tmpdir for inspection.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use faer::c64;
+use glam::{DVec3, Vec2, Vec3};
+use image::RgbaImage;
+use railmodes::render::frame::OFFSCREEN_FORMAT;
+use railmodes::render::mesh::{SceneGeometry, SurfaceKind};
+use railmodes::render::{
+    write_frames, ColourBy, FrameSettings, Gpu, ModeScene, RenderError, Renderer, View, ViewPreset,
+};
+use railmodes::solver::model::{Model, Part};
+use railmodes::solver::scenario::Scenario;
+
+/// Set when this binary runs itself as the child of the no-adapter test.
+const NO_ADAPTER_CHILD: &str = "RAILMODES_TEST_NO_ADAPTER_CHILD";
+
+struct Fixture {
+    model: Model,
+    geometry: SceneGeometry,
+}
+
+/// The curved scenario's model and scene geometry, built once per test binary.
+fn fixture() -> &'static Fixture {
+    static FIXTURE: OnceLock<Fixture> = OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        // lavapipe warns without a runtime directory; give it a private one
+        // before any thread opens a device.
+        let runtime = std::env::temp_dir().join(format!("railmodes-xdg-{}", std::process::id()));
+        std::fs::create_dir_all(&runtime).unwrap();
+        std::env::set_var("XDG_RUNTIME_DIR", &runtime);
+        let scenario = Scenario::from_toml_str(include_str!("../assets/curved-r300.toml"), "curved", &[]).unwrap();
+        let model = Model::build(&scenario).unwrap();
+        let started = std::time::Instant::now();
+        let geometry = SceneGeometry::new(&model);
+        println!(
+            "scene: {} vertices, {} triangles, {} ghost lines, built in {:.2} s",
+            geometry.vertices.len(),
+            geometry.triangles.len() / 3,
+            geometry.edges.len() / 2,
+            started.elapsed().as_secs_f64()
+        );
+        Fixture { model, geometry }
+    })
+}
+
+fn scene_with(mode: Option<&[c64]>) -> ModeScene {
+    let mut scene = ModeScene::from_geometry(fixture().geometry.clone());
+    if let Some(shape) = mode {
+        scene.set_mode(shape).unwrap();
+    }
+    scene
+}
+
+fn renderer() -> Renderer {
+    fixture();
+    let renderer = Renderer::headless().unwrap();
+    println!("adapter: {}", renderer.gpu().describe());
+    renderer
+}
+
+fn output_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A travelling-wave complex mode: on each wheel an axial (out-of-plane)
+/// wave with two nodal diameters, Re ∝ cos 2φ, Im ∝ sin 2φ (so it turns
+/// with θ); on each rail a vertical and lateral bending wave of 1.2 m
+/// wavelength decaying from the contact, Re ∝ cos kx, Im ∝ sin kx, with
+/// the rotations equal to the slopes (ry = −∂uz/∂x, rz = ∂uy/∂x).
+fn travelling_wave(model: &Model) -> Vec<c64> {
+    let mut shape = vec![c64::new(0.0, 0.0); model.ndof];
+    let radius = model.contacts[0].point.z.abs();
+    let (k, decay) = (TAU / 1.2, 3.0);
+    for (node, &p) in model.positions.iter().enumerate() {
+        let d = model.first_dof[node];
+        match model.part[node] {
+            Part::Wheelset => {
+                let phi = p.x.atan2(-p.z);
+                let r2 = (p.x * p.x + p.z * p.z) / (radius * radius);
+                shape[d + 1] = c64::new(r2 * (2.0 * phi).cos(), r2 * (2.0 * phi).sin());
+            }
+            Part::HighRail | Part::LowRail => {
+                let x = p.x;
+                let e = (-x.abs() / decay).exp();
+                let de = -x.signum() / decay * e;
+                let wave = c64::new(e * (k * x).cos(), e * (k * x).sin());
+                let slope =
+                    c64::new(de * (k * x).cos() - e * k * (k * x).sin(), de * (k * x).sin() + e * k * (k * x).cos());
+                shape[d + 1] = 0.5 * wave;
+                shape[d + 2] = wave;
+                shape[d + 4] = -slope;
+                shape[d + 5] = 0.5 * slope;
+            }
+        }
+    }
+    shape
+}
+
+fn background(settings: &FrameSettings) -> [u8; 3] {
+    // The clear colour as an sRGB target stores it (sRGB bytes of the setting).
+    settings.background.map(|c| (c * 255.0).round() as u8)
+}
+
+fn is_background(pixel: &image::Rgba<u8>, bg: [u8; 3]) -> bool {
+    (0..3).all(|c| (pixel[c] as i32 - bg[c] as i32).abs() <= 2)
+}
+
+fn differing_fraction(a: &RgbaImage, b: &RgbaImage, threshold: i32) -> f64 {
+    let differing = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| (p[c] as i32 - q[c] as i32).abs() > threshold))
+        .count();
+    differing as f64 / (a.width() * a.height()) as f64
+}
+
+/// Close-up of the high-rail contact: the frame is not blank, and the
+/// wheel is where the camera's own projection puts it (upper part of the
+/// frame, contact in the lower middle): nearly every projected wheel
+/// vertex inside the frame lands on a drawn, non-background pixel.
+#[test]
+fn close_up_shows_the_wheel_where_projected() {
+    let shape = travelling_wave(&fixture().model);
+    let scene = scene_with(Some(&shape));
+    let mut renderer = renderer();
+    let settings =
+        FrameSettings { view: View::Preset(ViewPreset::ContactLeft), width: 640, height: 360, ..Default::default() };
+    let image = renderer.render(&scene, &settings).unwrap();
+    image.save(output_dir().join("contact_left.png")).unwrap();
+    let bg = background(&settings);
+    let drawn = image.pixels().filter(|p| !is_background(p, bg)).count() as f64 / (640.0 * 360.0);
+    println!("contact-left: {:.1} % of pixels drawn", 100.0 * drawn);
+    assert!(drawn > 0.3, "close-up nearly blank: {drawn}");
+
+    let camera = settings.camera(&scene);
+    let scale = settings.displacement_scale(&scene);
+    let geometry = scene.geometry();
+    let wheel_vertices = (0..geometry.vertices.len()).filter(|&i| {
+        let p = geometry.position(i);
+        geometry.vertices[i].surface == SurfaceKind::Modal as u32 && p.y > 0.3 && p.z > -0.45
+    });
+    let (mut inside, mut on_drawn, mut sum) = (0, 0, Vec2::ZERO);
+    for i in wheel_vertices {
+        let Some(px) = camera.project(scene.displaced_position(i, settings.theta, scale), 640, 360) else { continue };
+        if px.x < 0.0 || px.y < 0.0 || px.x >= 640.0 || px.y >= 360.0 {
+            continue;
+        }
+        inside += 1;
+        sum += px;
+        if !is_background(image.get_pixel(px.x as u32, px.y as u32), bg) {
+            on_drawn += 1;
+        }
+    }
+    let centroid = sum / inside as f32;
+    let contact = camera.project(scene.landmarks().contacts[0].as_vec3(), 640, 360).unwrap();
+    println!("wheel vertices in frame: {inside}, on drawn pixels: {on_drawn}; centroid {centroid}, contact {contact}");
+    assert!(inside > 1000);
+    assert!(on_drawn as f64 >= 0.99 * inside as f64, "{on_drawn} of {inside} wheel vertices on drawn pixels");
+    assert!(centroid.y < 180.0, "wheel centroid {centroid} should be in the upper half");
+    assert!((contact.x - 320.0).abs() < 64.0 && contact.y > 180.0, "contact at {contact}");
+}
+
+/// Geometry alone (plain colour): θ = 0 and θ = π/2 of the travelling wave
+/// differ, and both differ from the undeformed shape.
+#[test]
+fn phase_changes_the_frame() {
+    let shape = travelling_wave(&fixture().model);
+    let scene = scene_with(Some(&shape));
+    let undeformed = scene_with(None);
+    let mut renderer = renderer();
+    let settings = FrameSettings {
+        width: 480,
+        height: 270,
+        colour: ColourBy::Plain,
+        ghost: false,
+        scale_factor: 2.0,
+        ..Default::default()
+    };
+    let at_zero = renderer.render(&scene, &settings).unwrap();
+    let at_quarter = renderer.render(&scene, &FrameSettings { theta: FRAC_PI_2, ..settings.clone() }).unwrap();
+    let rest = renderer.render(&undeformed, &settings).unwrap();
+    let (phase, shape_0, shape_q) = (
+        differing_fraction(&at_zero, &at_quarter, 8),
+        differing_fraction(&at_zero, &rest, 8),
+        differing_fraction(&at_quarter, &rest, 8),
+    );
+    println!("pixels differing: θ 0 vs π/2 {phase:.4}, θ 0 vs undeformed {shape_0:.4}, π/2 vs undeformed {shape_q:.4}");
+    for (name, f) in [("θ = 0 vs π/2", phase), ("θ = 0 vs undeformed", shape_0), ("θ = π/2 vs undeformed", shape_q)]
+    {
+        assert!(f > 0.01, "{name}: only {f} of the pixels differ");
+    }
+}
+
+const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/wheelset_320x180.png");
+
+/// The same frame twice is bit-identical, and matches the checked-in
+/// golden image (lavapipe) within a small tolerance: mean channel
+/// difference under 1/255 and under 0.5 % of pixels off by more than 24.
+/// RAILMODES_BLESS=1 rewrites the golden image. On failure the frame and
+/// a difference image are written next to the other test images.
+#[test]
+fn frame_is_deterministic_and_matches_golden() {
+    let shape = travelling_wave(&fixture().model);
+    let scene = scene_with(Some(&shape));
+    let mut renderer = renderer();
+    let settings = FrameSettings { theta: 0.7, width: 320, height: 180, ..Default::default() };
+    let first = renderer.render(&scene, &settings).unwrap();
+    let second = renderer.render(&scene, &settings).unwrap();
+    assert!(first.as_raw() == second.as_raw(), "two renders of one frame differ");
+
+    if std::env::var_os("RAILMODES_BLESS").is_some() {
+        first.save(GOLDEN).unwrap();
+        println!("golden image rewritten: {GOLDEN}");
+        return;
+    }
+    let golden = image::open(GOLDEN).expect("golden image (RAILMODES_BLESS=1 writes it)").to_rgba8();
+    assert_eq!(golden.dimensions(), first.dimensions());
+    let mut diff = RgbaImage::new(320, 180);
+    let (mut total, mut large) = (0u64, 0usize);
+    for ((p, q), d) in first.pixels().zip(golden.pixels()).zip(diff.pixels_mut()) {
+        let delta: [u8; 3] = std::array::from_fn(|c| (p[c] as i32 - q[c] as i32).unsigned_abs() as u8);
+        total += delta.iter().map(|&v| v as u64).sum::<u64>();
+        large += usize::from(delta.iter().any(|&v| v > 24));
+        *d = image::Rgba([delta[0].saturating_mul(4), delta[1].saturating_mul(4), delta[2].saturating_mul(4), 255]);
+    }
+    let mean = total as f64 / (3.0 * 320.0 * 180.0);
+    let large_fraction = large as f64 / (320.0 * 180.0);
+    println!("golden: mean channel difference {mean:.4}, pixels off by > 24: {:.3} %", 100.0 * large_fraction);
+    if mean >= 1.0 || large_fraction >= 0.005 {
+        let (actual, diff_path) = (output_dir().join("golden_actual.png"), output_dir().join("golden_diff.png"));
+        first.save(&actual).unwrap();
+        diff.save(&diff_path).unwrap();
+        panic!(
+            "frame differs from {GOLDEN}: mean {mean:.3}, {:.2} % large; wrote {} and {}",
+            100.0 * large_fraction,
+            actual.display(),
+            diff_path.display()
+        );
+    }
+}
+
+/// Pixel round trip. A rigid translation of every node by (0.6, 0, 0.8) per
+/// unit of φ (beam rotations zero) moves each drawn vertex by exactly
+/// s (0.6, 0, 0.8) — shape functions sum to one. Seen from the side on a
+/// black background, the top edge of the drawn wheelset in the column of
+/// its topmost vertex must be where the CPU projection (same camera
+/// matrices, same displacement scale) puts that displaced vertex, within
+/// a pixel; the undisplaced vertex projects well away from it.
+#[test]
+fn displaced_vertex_lands_on_its_projected_pixel() {
+    let model = &fixture().model;
+    let direction = DVec3::new(0.6, 0.0, 0.8);
+    let mut shape = vec![c64::new(0.0, 0.0); model.ndof];
+    for &d in &model.first_dof {
+        for (k, component) in direction.to_array().into_iter().enumerate() {
+            shape[d + k] = c64::new(component, 0.0);
+        }
+    }
+    let scene = scene_with(Some(&shape));
+    let mut renderer = renderer();
+    let (width, height) = (960, 540);
+    let settings = FrameSettings {
+        view: View::Preset(ViewPreset::Side),
+        width,
+        height,
+        scale_factor: 2.0,
+        colour: ColourBy::Plain,
+        ghost: false,
+        colour_bar: false,
+        background: [0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let image = renderer.render(&scene, &settings).unwrap();
+    image.save(output_dir().join("round_trip_side.png")).unwrap();
+
+    let camera = settings.camera(&scene);
+    let scale = settings.displacement_scale(&scene);
+    let geometry = scene.geometry();
+    let project = |p: Vec3| camera.project(p, width, height).unwrap();
+    let wheelset = (0..geometry.vertices.len()).filter(|&i| geometry.vertices[i].surface == SurfaceKind::Modal as u32);
+    let top = wheelset
+        .map(|i| (i, project(scene.displaced_position(i, 0.0, scale))))
+        .min_by(|a, b| a.1.y.total_cmp(&b.1.y))
+        .unwrap();
+    let (vertex, expected) = top;
+    let moved = scene.displaced_position(vertex, 0.0, scale) - geometry.position(vertex);
+    assert!((moved - (scale * direction).as_vec3()).length() < 1e-6, "moved by {moved}");
+    let rest = project(geometry.position(vertex));
+
+    let column = expected.x.floor() as u32;
+    let first_row = (0..height).find(|&y| image.get_pixel(column, y).0[..3].iter().any(|&c| c > 40)).unwrap();
+    let found = first_row as f32 + 0.5;
+    println!(
+        "displacement {:.1} mm; top vertex {vertex} at {:.4}: projected displaced {expected}, undisplaced {rest}; \
+         first drawn row in column {column}: {first_row} (error {:.2} px)",
+        1e3 * scale,
+        geometry.position(vertex),
+        found - expected.y
+    );
+    assert!((rest - expected).length() > 8.0, "the test displacement must move the vertex visibly");
+    assert!((found - expected.y).abs() < 1.0, "top edge at row {first_row}, expected y = {}", expected.y);
+}
+
+/// With no Vulkan driver (VK_ICD_FILENAMES to a missing file, Vulkan only),
+/// asking for the renderer is a clear NoAdapter error that names the
+/// package to install, not a panic. Runs in a child process so the
+/// environment change stays there.
+#[test]
+fn no_adapter_is_a_clear_error() {
+    let exe = std::env::current_exe().unwrap();
+    let out = std::process::Command::new(exe)
+        .args(["no_adapter_child", "--exact", "--nocapture", "--test-threads=1"])
+        .env(NO_ADAPTER_CHILD, "1")
+        .env("VK_ICD_FILENAMES", "/nonexistent/railmodes-missing-icd.json")
+        .env("WGPU_BACKEND", "vulkan")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    println!("{text}");
+    assert!(out.status.success(), "child failed");
+    assert!(text.contains("child saw: no GPU adapter found"), "{text}");
+    assert!(text.contains("mesa-vulkan-drivers"));
+}
+
+/// The child half of `no_adapter_is_a_clear_error` (passes trivially when run directly).
+#[test]
+fn no_adapter_child() {
+    if std::env::var_os(NO_ADAPTER_CHILD).is_none() {
+        return;
+    }
+    match Renderer::headless() {
+        Err(e @ RenderError::NoAdapter(_)) => println!("child saw: {e}"),
+        Err(e) => panic!("expected NoAdapter, got {e}"),
+        Ok(r) => panic!("an adapter was found without a driver: {}", r.gpu().describe()),
+    }
+}
+
+/// Export: a cycle of 8 frames and a GIF land complete under their names,
+/// frame k at θ = 2πk/8. A destination that is not empty, or one in a
+/// missing directory, is an error that leaves no files behind. Prints the
+/// per-frame time (render + readback + PNG) at 1280 × 720.
+#[test]
+fn export_writes_a_cycle_atomically() {
+    let shape = travelling_wave(&fixture().model);
+    let scene = scene_with(Some(&shape));
+    let mut renderer = renderer();
+    let root = output_dir().join("export");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let settings = FrameSettings { view: View::Preset(ViewPreset::ContactRight), ..Default::default() };
+    let frames_dir = root.join("frames");
+    let gif = root.join("cycle.gif");
+    let report = write_frames(&mut renderer, &scene, &settings, 8, &frames_dir, Some(&gif)).unwrap();
+    println!(
+        "1280×720, {}: {:.1} ms per frame (render + readback + PNG), {:.0} fps; GIF {:.2} s for 8 frames",
+        renderer.gpu().describe(),
+        1e3 * report.per_frame_seconds,
+        1.0 / report.per_frame_seconds,
+        report.gif_seconds
+    );
+    assert_eq!(report.files.len(), 8);
+    for (k, file) in report.files.iter().enumerate() {
+        assert_eq!(file, &frames_dir.join(format!("frame_{k:04}.png")));
+        assert_eq!(image::image_dimensions(file).unwrap(), (1280, 720));
+    }
+    let second = image::open(&report.files[2]).unwrap().to_rgba8();
+    let direct = renderer.render(&scene, &FrameSettings { theta: PI / 2.0, ..settings.clone() }).unwrap();
+    assert!(second.as_raw() == direct.as_raw(), "frame 2 of 8 is θ = π/2");
+    let gif_frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap()))
+        .map(|d| image::AnimationDecoder::into_frames(d).count())
+        .unwrap();
+    assert_eq!(gif_frames, 8);
+
+    let listing = || {
+        let mut names: Vec<String> =
+            std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    };
+    let before = listing();
+    let again = write_frames(&mut renderer, &scene, &settings, 2, &frames_dir, Some(&root.join("other.gif")));
+    assert!(again.is_err(), "exporting into a non-empty directory must fail");
+    println!("{}", again.unwrap_err());
+    let missing = write_frames(&mut renderer, &scene, &settings, 2, &root.join("no/such/dir"), None);
+    println!("{}", missing.as_ref().unwrap_err());
+    assert!(matches!(missing, Err(RenderError::Output(_))));
+    assert_eq!(listing(), before, "failed exports left files behind");
+
+    // Without MSAA: the same frames less edge smoothing, and faster on a software device.
+    let mut single = Renderer::new(Gpu::headless().unwrap(), OFFSCREEN_FORMAT, 1).unwrap();
+    let plain_dir = root.join("single-sample");
+    let report = write_frames(&mut single, &scene, &settings, 8, &plain_dir, None).unwrap();
+    println!(
+        "1280×720 without MSAA: {:.1} ms per frame, {:.0} fps",
+        1e3 * report.per_frame_seconds,
+        1.0 / report.per_frame_seconds
+    );
+    let aliased = image::open(&report.files[2]).unwrap().to_rgba8();
+    let edges = differing_fraction(&aliased, &second, 24);
+    println!("1× vs 4× MSAA: {:.2} % of pixels differ by more than 24", 100.0 * edges);
+    assert!(edges < 0.05, "{edges}");
+    assert!(matches!(Renderer::new(Gpu::headless().unwrap(), OFFSCREEN_FORMAT, 2), Err(RenderError::Settings(_))));
+}
+
+/// The overlay (a caption panel) is copied pixel for pixel into the
+/// frame's top-left corner, 16 px in: opaque pixels land unchanged (within
+/// the 8-bit sRGB round trip), transparent ones leave the frame as drawn
+/// without an overlay.
+#[test]
+fn overlay_is_drawn_pixel_for_pixel() {
+    let scene = scene_with(None);
+    let mut renderer = renderer();
+    let panel = RgbaImage::from_fn(40, 20, |x, y| {
+        let alpha = if x < 30 { 255 } else { 0 };
+        image::Rgba([(6 * x) as u8, (12 * y) as u8, 200, alpha])
+    });
+    let settings = FrameSettings { width: 200, height: 120, ..Default::default() };
+    let plain = renderer.render(&scene, &settings).unwrap();
+    let with_panel = renderer
+        .render(&scene, &FrameSettings { overlay: Some(std::sync::Arc::new(panel.clone())), ..settings })
+        .unwrap();
+    let mut worst = 0;
+    for (x, y, p) in panel.enumerate_pixels() {
+        let drawn = with_panel.get_pixel(16 + x, 16 + y);
+        let expected = if p[3] == 255 { p } else { plain.get_pixel(16 + x, 16 + y) };
+        let error = (0..3).map(|c| (drawn[c] as i32 - expected[c] as i32).abs()).max().unwrap();
+        worst = worst.max(error);
+    }
+    println!("overlay: largest channel error {worst}");
+    assert!(worst <= 1, "overlay pixels off by {worst}");
+    let outside = differing_fraction(&plain, &with_panel, 0);
+    assert!((outside - 30.0 * 20.0 / (200.0 * 120.0)).abs() < 1e-9, "only the opaque panel pixels change: {outside}");
+}
+
+/// Every preset view renders; the frames are saved for a person to look at.
+#[test]
+fn preset_views_render() {
+    let shape = travelling_wave(&fixture().model);
+    let scene = scene_with(Some(&shape));
+    let mut renderer = renderer();
+    let bg = background(&FrameSettings::default());
+    for preset in ViewPreset::ALL {
+        let settings =
+            FrameSettings { view: View::Preset(preset), width: 960, height: 540, theta: 0.5, ..Default::default() };
+        let image = renderer.render(&scene, &settings).unwrap();
+        let path = output_dir().join(format!("view_{}.png", preset.name()));
+        image.save(&path).unwrap();
+        let drawn = image.pixels().filter(|p| !is_background(p, bg)).count() as f64 / (960.0 * 540.0);
+        println!("{}: {:.1} % drawn, {}", preset.name(), 100.0 * drawn, path.display());
+        assert!(drawn > 0.05, "{}: nearly blank", preset.name());
+    }
+    // The close-ups undeformed in plain steel, to judge the geometry; the
+    // contact points themselves are in frame.
+    let undeformed = scene_with(None);
+    for (preset, contact) in [(ViewPreset::ContactLeft, 0), (ViewPreset::ContactRight, 1)] {
+        let settings = FrameSettings {
+            view: View::Preset(preset),
+            width: 960,
+            height: 540,
+            colour: ColourBy::Plain,
+            ..Default::default()
+        };
+        renderer
+            .render(&undeformed, &settings)
+            .unwrap()
+            .save(output_dir().join(format!("plain_{}.png", preset.name())))
+            .unwrap();
+        let camera = View::Preset(preset).camera(scene.landmarks());
+        let p: DVec3 = scene.landmarks().contacts[contact];
+        let px = camera.project(p.as_vec3(), 960, 540).unwrap();
+        assert!(px.x > 0.0 && px.x < 960.0 && px.y > 0.0 && px.y < 540.0, "{}: contact at {px}", preset.name());
+    }
+}
