@@ -91,10 +91,14 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
     let _ = writeln!(w, "## Figs. 9–10: friction coefficient\n");
     let _ = writeln!(w, "| μ | unstable modes | most negative ζ | at f [Hz] |\n|---|---|---|---|");
     for mu in [0.21, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
+        let statics = match curved.model.static_problem.solve(mu) {
+            Ok(_) => String::new(),
+            Err(e) => format!(" (static step at this μ: {e})"),
+        };
         let s = solve(&curved, &SolveParameters { mu, ..base })?;
         let unstable = s.eigenvalues.iter().filter(|e| e.damping_ratio < UNSTABLE).count();
         let worst = &s.eigenvalues[0];
-        let _ = writeln!(w, "| {mu} | {unstable} | {:.4} | {:.2} |", worst.damping_ratio, worst.frequency_hz);
+        let _ = writeln!(w, "| {mu} | {unstable} | {:.4} | {:.2}{statics} |", worst.damping_ratio, worst.frequency_hz);
     }
     let _ = writeln!(w, "\nPaper: no instability below μ = 0.21; at μ = 0.8, 5 unstable modes with ζ down to −0.082.\n");
 

@@ -47,7 +47,14 @@ impl SolveParameters {
         if let Some(c) = self.damping.iter().find(|c| !(c.is_finite() && **c >= 0.0)) {
             return Err(ComplexError::BadCoupling(format!("damping coefficients must be finite and >= 0, got {c}")));
         }
-        let normal_force = statics.solve(self.mu).map_err(|e| ComplexError::BadCoupling(e.to_string()))?.normal.to_vec();
+        // N enters the linearised friction law only as α N (eq. 21): without
+        // a slope the static step at this μ is not needed (and may have no
+        // solution, e.g. lift-off at a large μ, without affecting the result).
+        let normal_force = if self.slope == 0.0 {
+            vec![0.0; 2]
+        } else {
+            statics.solve(self.mu).map_err(|e| ComplexError::BadCoupling(e.to_string()))?.normal.to_vec()
+        };
         Ok(Coupling {
             mu: self.mu,
             slope: self.slope,
