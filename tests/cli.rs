@@ -57,3 +57,31 @@ fn bad_band_is_one_line() {
     fails_with(&["solve", "--scenario", CURVED, "--band", "20-1200"], "--band expects MIN:MAX");
     fails_with(&["solve", "--scenario", CURVED, "--band", "20:3000"], "above the normal-mode cutoff");
 }
+
+#[test]
+fn export_checks_its_output_and_the_gpu_before_solving() {
+    fn with<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+        [&["export", "--scenario", CURVED, "--most-unstable", "--out"][..], extra].concat()
+    }
+    fails_with(&with(&["/nonexistent-dir/frames"]), "cannot write /nonexistent-dir/frames");
+    fails_with(&with(&["/tmp/railmodes-unused", "--view", "top"]), "--view `top` is unknown");
+    fails_with(&with(&["/tmp/railmodes-unused", "--size", "big"]), "--size expects WIDTHxHEIGHT");
+    assert!(!std::path::Path::new("/nonexistent-dir").exists());
+}
+
+/// With no Vulkan driver the export names the Debian package to install.
+#[test]
+fn export_without_a_gpu_adapter_names_what_to_install() {
+    let out = Command::new(env!("CARGO_BIN_EXE_railmodes"))
+        .args(["export", "--scenario", CURVED, "--most-unstable", "--out", "/tmp/railmodes-no-gpu"])
+        .env("VK_ICD_FILENAMES", "/nonexistent/railmodes-missing-icd.json")
+        .env("WGPU_BACKEND", "vulkan")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked") && stderr.trim_end().lines().count() == 1, "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(!std::path::Path::new("/tmp/railmodes-no-gpu").exists());
+}

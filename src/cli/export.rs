@@ -8,6 +8,8 @@ use clap::Args;
 use faer::c64;
 
 use super::solve::band_for;
+use crate::output::check_writable;
+use crate::render::caption::caption_panel;
 use crate::render::{write_frames, FrameSettings, ModeScene, Renderer, View, ViewPreset};
 use crate::solver::analysis::{Analysis, Shapes};
 use crate::solver::model::Model;
@@ -54,6 +56,9 @@ pub struct ExportArgs {
     /// Also write an animated GIF of the cycle.
     #[arg(long, value_name = "FILE")]
     pub gif: Option<String>,
+    /// Leave out the caption (scenario, μ, f, ζ, wavelength).
+    #[arg(long)]
+    pub no_caption: bool,
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
@@ -70,8 +75,10 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 struct Chosen {
     model: Model,
     shape: Vec<c64>,
+    mu: f64,
     frequency_hz: f64,
     damping_ratio: f64,
+    wavelength: f64,
     growth_per_radian: f64,
 }
 
@@ -90,7 +97,18 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
     if args.mode == Some(0) {
         return Err("--mode counts from 1".into());
     }
-    // The renderer first: no adapter is a one-line error before any solve.
+    // Output and GPU first: a bad path or no adapter is a one-line error
+    // before any solve.
+    let out = Path::new(&args.out);
+    if out.read_dir().is_ok_and(|mut entries| entries.next().is_some()) {
+        return Err(format!("--out {}: the directory is not empty (frames go into a new or empty one)", args.out));
+    }
+    for path in [Some(out), args.gif.as_deref().map(Path::new)].into_iter().flatten() {
+        if !path.exists() {
+            check_writable(path).map_err(|e| e.to_string())?;
+        }
+    }
+
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     let chosen = match (&args.scenario, &args.json) {
         (Some(path), None) => solve_mode(path, args)?,
@@ -99,7 +117,23 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
     };
     let mut scene = ModeScene::new(&chosen.model);
     scene.set_mode(&chosen.shape).map_err(|e| e.to_string())?;
+    let caption = if args.no_caption {
+        None
+    } else {
+        let lines = [
+            format!("{} · μ = {:.3}", chosen.model.scenario.name, chosen.mu),
+            format!(
+                "f = {:.2} Hz · ζ = {:.4} · wavelength {:.1} mm",
+                chosen.frequency_hz,
+                chosen.damping_ratio,
+                1e3 * chosen.wavelength
+            ),
+        ];
+        let px = (height as f32 / 32.0).max(12.0);
+        Some(std::sync::Arc::new(caption_panel(&lines, px).map_err(|e| e.to_string())?))
+    };
     let settings = FrameSettings {
+        overlay: caption,
         scale_factor: args.scale,
         growth_per_radian: chosen.growth_per_radian,
         view: View::Preset(view),
@@ -107,7 +141,7 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
         height,
         ..Default::default()
     };
-    let report = write_frames(&mut renderer, &scene, &settings, args.frames, Path::new(&args.out), args.gif.as_deref().map(Path::new))
+    let report = write_frames(&mut renderer, &scene, &settings, args.frames, out, args.gif.as_deref().map(Path::new))
         .map_err(|e| e.to_string())?;
     say!(
         "mode {:.3} Hz, zeta {:.5}: wrote {} frames ({}x{}, view {}) into {}, {:.1} ms per frame (render + readback + PNG)",
@@ -149,8 +183,10 @@ fn solve_mode(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
         .map_err(|e| e.to_string())?;
     Ok(Chosen {
         shape: mode.shape,
+        mu: parameters.mu,
         frequency_hz: eigenvalue.frequency_hz,
         damping_ratio: eigenvalue.damping_ratio,
+        wavelength: eigenvalue.wavelength,
         growth_per_radian: eigenvalue.real / eigenvalue.imag,
         model: analysis.model,
     })
@@ -188,8 +224,10 @@ fn mode_from_json(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
     let value = |key: &str| mode[key].as_f64().unwrap_or(f64::NAN);
     Ok(Chosen {
         shape: re.iter().zip(&im).map(|(&a, &b)| c64::new(a, b)).collect(),
+        mu: file["parameters"]["mu"].as_f64().unwrap_or(f64::NAN),
         frequency_hz: value("frequency_hz"),
         damping_ratio: value("damping_ratio"),
+        wavelength: value("wavelength"),
         growth_per_radian: value("real") / value("imag"),
         model,
     })

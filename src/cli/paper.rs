@@ -118,7 +118,13 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
     };
     threshold_row(w, &curved, "36.41°, 1.52° (Fig. 5 case)")?;
     let low_angles = load("curved-r300.toml", &["contact.left_deg=15.28", "contact.right_deg=1.69"])?;
-    threshold_row(w, &analyse(&low_angles)?, "15.28°, 1.69° (the paper's threshold case)")?;
+    let label = "15.28°, 1.69° (the paper's threshold case)";
+    match analyse(&low_angles) {
+        Ok(analysis) => threshold_row(w, &analysis, label)?,
+        Err(e) => {
+            let _ = writeln!(w, "| {label} | no model: {e} | – |");
+        }
+    }
     let _ = writeln!(w, "\nPaper: μ_c = 0.21, with one mode at ζ −0.00064 (δ_L 15.28°, δ_R 1.69°).\n");
 
     // Damping and the friction–velocity slope: same normal modes.
@@ -178,8 +184,12 @@ fn unstable_list(s: &ComplexSolution) -> String {
 /// A published figure beside our unstable modes with their locations.
 fn section(w: &mut String, title: &str, published: &[Published], ours: &ComplexSolution, analysis: &Analysis) {
     let _ = writeln!(w, "## {title}\n");
-    let _ = writeln!(w, "Paper (unstable modes):\n\n| f [Hz] | ζ | wavelength at 70 km/h [m] |\n|---|---|---|");
     let speed = analysis.model.scenario.speed();
+    let _ = writeln!(
+        w,
+        "Paper (unstable modes):\n\n| f [Hz] | ζ | wavelength at {} km/h [m] |\n|---|---|---|",
+        analysis.model.scenario.vehicle.speed_kmh
+    );
     for p in published {
         let _ = writeln!(w, "| {:.2} | {} | {:.4} |", p.f, p.zeta, speed / p.f);
     }

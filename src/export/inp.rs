@@ -38,13 +38,12 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 
 use crate::output::{write_atomic, OutputError};
 use crate::solver::contact::Side;
-use crate::solver::model::Model;
+use crate::solver::model::{GroundSupport, Model, SupportKind};
 use crate::solver::section::{SectionError, SectionProperties};
-use crate::solver::track::RailLayout;
 
 /// Young's modulus of the offset arms over the steel's: an arm is then of the
 /// order of 1e13 N/m stiff, by estimate a thousand times a wheel tread node's
@@ -88,96 +87,19 @@ pub enum InpError {
     Invalid(String),
 }
 
-/// A spring–damper to ground acting along a global axis on a point carried
-/// rigidly by a model node at `offset` from it (zero for a solid node).
-#[derive(Clone, Debug, PartialEq)]
-pub struct GroundSupport {
-    pub node: usize,
-    pub offset: DVec3,
-    /// 0, 1, 2 for x, y, z.
-    pub axis: usize,
-    pub stiffness: f64,
-    pub damping: f64,
-    pub kind: SupportKind,
-}
-
-/// Which support a spring belongs to, for set names in the deck.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SupportKind {
-    Suspension,
-    Sleeper(Side),
-}
-
-impl SupportKind {
-    fn label(self) -> &'static str {
-        match self {
-            SupportKind::Suspension => "SUSPENSION",
-            SupportKind::Sleeper(Side::Left) => "SLEEPER_HIGH",
-            SupportKind::Sleeper(Side::Right) => "SLEEPER_LOW",
-        }
+/// The deck's set name for a kind of support.
+fn support_label(kind: SupportKind) -> &'static str {
+    match kind {
+        SupportKind::Suspension => "SUSPENSION",
+        SupportKind::Sleeper(Side::Left) => "SLEEPER_HIGH",
+        SupportKind::Sleeper(Side::Right) => "SLEEPER_LOW",
     }
 }
 
-/// The model's spring–dampers to ground: the primary suspension and, unless
-/// `wheelset_only`, the sleeper supports.
-///
-/// `Model::build` assembles these without keeping a list, so they are
-/// rebuilt here by the same rules (its comments give the reasons): each
-/// journal's k and c shared by its axle-axis nodes in x, y, z; each sleeper's
-/// k_L at the foot centre and k_V/2 at ±b/(2√3) across the foot's bearing
-/// width b, shared by the rail nodes on the sleeper. The unit test
-/// `supports_reproduce_the_model_damping_matrix` fails if the two drift apart.
-pub fn ground_supports(model: &Model, wheelset_only: bool) -> Vec<GroundSupport> {
-    let mut out = Vec::new();
-    let su = &model.scenario.suspension;
-    for nodes in &model.wheelset.journal_axis_nodes {
-        let share = 1.0 / nodes.len() as f64;
-        for &node in nodes {
-            for (axis, k, c) in
-                [(0, su.k_longitudinal, su.c_longitudinal), (1, su.k_lateral, su.c_lateral), (2, su.k_vertical, su.c_vertical)]
-            {
-                out.push(GroundSupport {
-                    node,
-                    offset: DVec3::ZERO,
-                    axis,
-                    stiffness: k * share,
-                    damping: c * share,
-                    kind: SupportKind::Suspension,
-                });
-            }
-        }
-    }
-    if wheelset_only {
-        return out;
-    }
-    let layout = RailLayout::new(&model.scenario);
-    let foot_z = model.profile.foot_bottom();
-    let half = model.profile.foot_bearing_width() / (2.0 * 3f64.sqrt());
-    let sl = &model.scenario.sleeper;
-    for rail in &model.rails {
-        let at_foot = |y: f64| rail.frame.to_global(DVec2::new(y, foot_z) - rail.profile_centroid);
-        let springs = [
-            (at_foot(0.0), 1, sl.k_l, sl.c_l),
-            (at_foot(-half), 2, sl.k_v / 2.0, sl.c_v / 2.0),
-            (at_foot(half), 2, sl.k_v / 2.0, sl.c_v / 2.0),
-        ];
-        for support in &layout.supports {
-            let share = 1.0 / support.nodes.len() as f64;
-            for &i in &support.nodes {
-                for &(offset, axis, k, c) in &springs {
-                    out.push(GroundSupport {
-                        node: rail.nodes[i],
-                        offset,
-                        axis,
-                        stiffness: k * share,
-                        damping: c * share,
-                        kind: SupportKind::Sleeper(rail.side),
-                    });
-                }
-            }
-        }
-    }
-    out
+/// The model's spring–dampers to ground that the deck writes: the primary
+/// suspension and, unless `wheelset_only`, the sleeper supports.
+fn ground_supports(model: &Model, wheelset_only: bool) -> Vec<GroundSupport> {
+    model.supports.iter().filter(|s| !wheelset_only || s.kind == SupportKind::Suspension).cloned().collect()
 }
 
 /// The B31 rectangle that stands in for the rail section (module doc).
@@ -457,7 +379,7 @@ impl<'a> DeckWriter<'a> {
             }
             for (index, (kind, axis, v, members)) in sets.iter().enumerate() {
                 let same_before = sets[..index].iter().filter(|(k, a, ..)| k == kind && a == axis).count();
-                let name = format!("{}_{}{}", kind.label(), AXES[*axis], same_before + 1);
+                let name = format!("{}_{}{}", support_label(*kind), AXES[*axis], same_before + 1);
                 if dashpots {
                     let set = format!("DASHPOT_{name}");
                     writeln!(w, "*ELEMENT, TYPE=DASHPOTA, ELSET={set}")?;
@@ -642,8 +564,9 @@ mod tests {
         }
     }
 
-    /// Σ c g gᵀ over the rebuilt supports (g = [e_axis, r × e_axis] on a beam
-    /// node, e_axis on a solid node) equals the model's assembled damping.
+    /// Σ c g gᵀ over the supports as the deck reads them (g = [e_axis,
+    /// r × e_axis] on a beam node, e_axis on a solid node) equals the model's
+    /// assembled damping.
     #[test]
     fn supports_reproduce_the_model_damping_matrix() {
         let model = coarse_model_with_c_equal_k();

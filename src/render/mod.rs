@@ -12,7 +12,8 @@
 //! texture) or into the off-screen target, 4× MSAA, read back as RGBA
 //! ([`Renderer::render`]); [`export`] writes PNG sequences and GIFs of a
 //! cycle. Parts of the scene outside the camera's view are culled per chunk.
-//! Text (a caption) comes in as an overlay image, [`FrameSettings::overlay`].
+//! Text (a caption, [`caption::caption_panel`]) comes in as an overlay image,
+//! [`FrameSettings::overlay`].
 //!
 //! ```no_run
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -27,6 +28,7 @@
 //! # Ok(()) }
 //! ```
 pub mod camera;
+pub mod caption;
 pub mod export;
 pub mod frame;
 pub mod gpu;

@@ -57,6 +57,32 @@ pub struct ContactPair {
     pub rail_offset: DVec3,
 }
 
+/// A spring–damper to ground acting along a global axis on a point carried
+/// rigidly by a model node at `offset` from it (zero for a solid node): a
+/// share of a sleeper pad or of a journal's suspension. Kept with the model
+/// so that exports write exactly what was assembled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundSupport {
+    pub node: usize,
+    pub offset: DVec3,
+    /// 0, 1, 2 for x, y, z.
+    pub axis: usize,
+    pub stiffness: f64,
+    /// The damping at the scenario's coefficients, N s/m ...
+    pub damping: f64,
+    /// ... and per unit of its group's coefficient.
+    pub damping_share: f64,
+    pub group: DamperGroup,
+    pub kind: SupportKind,
+}
+
+/// Which support a ground spring belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SupportKind {
+    Suspension,
+    Sleeper(Side),
+}
+
 /// A rail as the model holds it: its nodes (global indices, in x order), its
 /// canted frame and the beam axis (centroid line) position at x = 0.
 #[derive(Clone, Debug)]
@@ -98,6 +124,8 @@ pub struct Model {
     /// solve (for other μ).
     pub statics: StaticContactForces,
     pub static_problem: StaticProblem,
+    /// Every spring–damper to ground, as assembled.
+    pub supports: Vec<GroundSupport>,
     pub wheelset: WheelsetMesh,
     pub rails: [Rail; 2],
     pub profile: RailProfile,
@@ -195,6 +223,8 @@ impl Model {
             shear_coefficient_lateral: section.shear_coefficient_lateral,
         };
         let beam_dofs = |n: usize| -> Vec<usize> { (first_dof[n]..first_dof[n] + 6).collect() };
+        let damping_coefficients = scenario.damping_coefficients();
+        let mut supports = Vec::new();
         let mut fixed_dofs = Vec::new();
         for rail in &rails {
             for pair in rail.nodes.windows(2) {
@@ -225,23 +255,24 @@ impl Model {
             let at_foot = |y: f64| rail.frame.to_global(DVec2::new(y, foot_z) - section.centroid);
             let sl = &scenario.sleeper;
             let springs = [
-                (at_foot(0.0), DVec3::Y, sl.k_l, 1.0, DamperGroup::SleeperLateral),
-                (at_foot(-half), DVec3::Z, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
-                (at_foot(half), DVec3::Z, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
+                (at_foot(0.0), 1, sl.k_l, 1.0, DamperGroup::SleeperLateral),
+                (at_foot(-half), 2, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
+                (at_foot(half), 2, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
             ];
             for support in &layout.supports {
                 let share = 1.0 / support.nodes.len() as f64;
                 for &i in &support.nodes {
-                    let dofs = beam_dofs(rail.nodes[i]);
-                    for &(point, dir, k, c, group) in &springs {
-                        assembler.add_ground_spring(GroundSpring {
-                            dofs: &dofs,
-                            weights: &offset_weights(point, dir),
+                    for &(offset, axis, k, c, group) in &springs {
+                        supports.push(GroundSupport {
+                            node: rail.nodes[i],
+                            offset,
+                            axis,
                             stiffness: k * share,
-                            damping: c * share,
+                            damping: c * share * damping_coefficients[group.index()],
+                            damping_share: c * share,
                             group,
+                            kind: SupportKind::Sleeper(rail.side),
                         });
-                        counts.ground_springs += 1;
                     }
                 }
             }
@@ -252,23 +283,41 @@ impl Model {
         let su = &scenario.suspension;
         for nodes in &wheelset.journal_axis_nodes {
             let share = 1.0 / nodes.len() as f64;
-            for &n in nodes {
-                for (d, k, group) in [
+            for &node in nodes {
+                for (axis, k, group) in [
                     (0, su.k_longitudinal, DamperGroup::SuspensionLongitudinal),
                     (1, su.k_lateral, DamperGroup::SuspensionLateral),
                     (2, su.k_vertical, DamperGroup::SuspensionVertical),
                 ] {
-                    assembler.add_ground_spring(GroundSpring {
-                        dofs: &[3 * n + d],
-                        weights: &[1.0],
+                    supports.push(GroundSupport {
+                        node,
+                        offset: DVec3::ZERO,
+                        axis,
                         stiffness: k * share,
-                        damping: share,
+                        damping: share * damping_coefficients[group.index()],
+                        damping_share: share,
                         group,
+                        kind: SupportKind::Suspension,
                     });
-                    counts.ground_springs += 1;
                 }
             }
         }
+        for s in &supports {
+            let direction = DVec3::AXES[s.axis];
+            let (dofs, weights): (Vec<usize>, Vec<f64>) = if part[s.node] == Part::Wheelset {
+                ((first_dof[s.node]..first_dof[s.node] + 3).collect(), direction.to_array().to_vec())
+            } else {
+                (beam_dofs(s.node), offset_weights(s.offset, direction).to_vec())
+            };
+            assembler.add_ground_spring(GroundSpring {
+                dofs: &dofs,
+                weights: &weights,
+                stiffness: s.stiffness,
+                damping: s.damping_share,
+                group: s.group,
+            });
+        }
+        counts.ground_springs = supports.len();
 
         let contacts = Side::BOTH.map(|side| {
             let i = side.index();
@@ -299,6 +348,7 @@ impl Model {
             contacts,
             statics,
             static_problem,
+            supports,
             wheelset,
             rails,
             profile,
