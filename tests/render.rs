@@ -2,9 +2,10 @@
 //! phase, determinism against a golden image, the pixel a displaced vertex
 //! lands on, export, and the error without a GPU.
 //!
-//! The modes here are synthetic, analytic fields with consistent beam
-//! rotations, until the solver's complex modes are wired in. Images are
-//! written under the target directory's test tmpdir for inspection.
+//! Most modes here are synthetic, analytic fields with consistent beam
+//! rotations (known pixels to check against); one test draws the solver's
+//! most unstable mode. Images are written under the target directory's test
+//! tmpdir for inspection.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::path::{Path, PathBuf};
@@ -482,4 +483,56 @@ fn preset_views_render() {
         let px = camera.project(p.as_vec3(), 960, 540).unwrap();
         assert!(px.x > 0.0 && px.x < 960.0 && px.y > 0.0 && px.y < 540.0, "{}: contact at {px}", preset.name());
     }
+}
+
+/// The solver's own output, not a synthetic field: the most unstable
+/// complex mode of the curved case (μ 0.4, 449.8 Hz) in the low-rail
+/// close-up. The frame is not blank, the low-rail contact projects into the
+/// frame onto a drawn pixel, and the frames at θ = 0, θ = π/2 and the
+/// undeformed one differ (geometry only, plain colour).
+#[test]
+fn most_unstable_solver_mode_renders_and_moves() {
+    use railmodes::solver::analysis::{Analysis, Shapes};
+    use railmodes::solver::stability::SolveParameters;
+    use railmodes::solver::timings::Timings;
+    let scenario = fixture().model.scenario.clone();
+    let analysis = Analysis::run(&scenario, &mut Timings::default()).unwrap();
+    let parameters = SolveParameters::from_scenario(&scenario);
+    let solution = analysis.solve(&parameters, (20.0, 1200.0), Shapes::None, &mut Timings::default()).unwrap();
+    let worst = solution.eigenvalues[0];
+    assert!(worst.damping_ratio < -0.001, "the curved case should have an unstable mode: {worst:?}");
+    let pencil = analysis.stability.pencil(&parameters).unwrap();
+    let mode = analysis.stability.mode(&analysis.model, &analysis.tied, &parameters, &pencil, &worst).unwrap();
+    assert_eq!(analysis.model.ndof, fixture().model.ndof);
+
+    let scene = scene_with(Some(&mode.shape));
+    let undeformed = scene_with(None);
+    let mut renderer = renderer();
+    let settings = FrameSettings {
+        view: View::Preset(ViewPreset::ContactRight),
+        width: 480,
+        height: 270,
+        colour: ColourBy::Plain,
+        ghost: false,
+        ..Default::default()
+    };
+    let at_zero = renderer.render(&scene, &settings).unwrap();
+    at_zero.save(output_dir().join("solver_mode_contact_right.png")).unwrap();
+    let at_quarter = renderer.render(&scene, &FrameSettings { theta: FRAC_PI_2, ..settings.clone() }).unwrap();
+    let rest = renderer.render(&undeformed, &settings).unwrap();
+
+    let bg = background(&settings);
+    let drawn = at_zero.pixels().filter(|p| !is_background(p, bg)).count() as f64 / (480.0 * 270.0);
+    assert!(drawn > 0.3, "close-up nearly blank: {drawn}");
+    let contact = settings.camera(&scene).project(scene.landmarks().contacts[1].as_vec3(), 480, 270).unwrap();
+    assert!(contact.x > 0.0 && contact.x < 480.0 && contact.y > 0.0 && contact.y < 270.0, "contact at {contact}");
+    assert!(!is_background(at_zero.get_pixel(contact.x as u32, contact.y as u32), bg));
+    let (phase, moved) = (differing_fraction(&at_zero, &at_quarter, 8), differing_fraction(&at_zero, &rest, 8));
+    println!(
+        "{:.2} Hz, zeta {:.4}: {:.1} % drawn; pixels differing θ 0 vs π/2 {phase:.4}, vs undeformed {moved:.4}",
+        worst.frequency_hz,
+        worst.damping_ratio,
+        100.0 * drawn
+    );
+    assert!(phase > 0.005 && moved > 0.005, "the mode barely moves the frame: {phase}, {moved}");
 }
