@@ -11,7 +11,7 @@ use clap::Args;
 use crate::output::{check_writable, write_atomic};
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
+use crate::solver::stability::{ComplexEigenvalue, SolveParameters};
 use crate::solver::threshold::bisect;
 use crate::solver::timings::Timings;
 
@@ -61,6 +61,10 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
         say!("solving normal modes of {} ...", scenario.name);
         Analysis::run(scenario, &mut Timings::default()).map_err(|e| e.to_string())
     };
+    // Eigenvalues only, for the studies that report no mode shapes.
+    let eigenvalues = |analysis: &Analysis, p: &SolveParameters| -> Result<Vec<ComplexEigenvalue>, String> {
+        analysis.stability.eigenvalues(p, BAND).map_err(|e| e.to_string())
+    };
     let solve = |analysis: &Analysis, p: &SolveParameters| -> Result<ComplexSolution, String> {
         analysis.solve(p, BAND, Shapes::Unstable(UNSTABLE), &mut Timings::default()).map_err(|e| e.to_string())
     };
@@ -95,9 +99,9 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
             Ok(_) => String::new(),
             Err(e) => format!(" (static step at this μ: {e})"),
         };
-        let s = solve(&curved, &SolveParameters { mu, ..base })?;
-        let unstable = s.eigenvalues.iter().filter(|e| e.damping_ratio < UNSTABLE).count();
-        let worst = &s.eigenvalues[0];
+        let s = eigenvalues(&curved, &SolveParameters { mu, ..base })?;
+        let unstable = s.iter().filter(|e| e.damping_ratio < UNSTABLE).count();
+        let worst = &s[0];
         let _ = writeln!(w, "| {mu} | {unstable} | {:.4} | {:.2}{statics} |", worst.damping_ratio, worst.frequency_hz);
     }
     let _ = writeln!(w, "\nPaper: no instability below μ = 0.21; at μ = 0.8, 5 unstable modes with ζ down to −0.082.\n");
@@ -135,7 +139,7 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
 
     let sloped_scenario = load("curved-r300-damped.toml", &["friction.velocity.enabled=true"])?;
     let sloped_params = SolveParameters { damping: damped_params.damping, ..SolveParameters::from_scenario(&sloped_scenario) };
-    let fig13 = solve(&curved, &sloped_params)?;
+    let fig13 = eigenvalues(&curved, &sloped_params)?;
     let law = &sloped_scenario.friction.velocity;
     let _ = writeln!(w, "## Fig. 13: friction–velocity slope (damped case)\n");
     let _ = writeln!(
@@ -145,14 +149,14 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
         law.mu_static, law.mu_kinetic, law.decay, sloped_scenario.sliding_speed(), sloped_params.mu, sloped_params.slope
     );
     let _ = writeln!(w, "| slope | unstable modes (f Hz / ζ) |\n|---|---|");
-    for (label, s) in [("off", &fig8), ("on", &fig13)] {
+    for (label, s) in [("off", &fig8.eigenvalues), ("on", &fig13)] {
         let _ = writeln!(w, "| {label} | {} |", unstable_list(s));
     }
     let _ = writeln!(w, "\nPaper: with the negative slope the negative damping ratios are slightly lower (more unstable); the effect is small.\n");
 
     let stiff = load("curved-r300-damped.toml", &["sleeper.k_v=58.8e6", "sleeper.k_l=29.4e6"])?;
     let stiff_analysis = analyse(&stiff)?;
-    let fig11 = solve(&stiff_analysis, &SolveParameters::from_scenario(&stiff))?;
+    let fig11 = eigenvalues(&stiff_analysis, &SolveParameters::from_scenario(&stiff))?;
     let _ = writeln!(w, "## Fig. 11(c): stiffer sleeper supports (k_V 58.8e6, k_L 29.4e6 N/m, damped)\n");
     let _ = writeln!(w, "Paper: unstable at {} and {} Hz. Ours: {}.\n", FIG11C[0], FIG11C[1], unstable_list(&fig11));
 
@@ -167,9 +171,8 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
 }
 
 /// "f / ζ" of every unstable eigenvalue, or "none".
-fn unstable_list(s: &ComplexSolution) -> String {
-    let list: Vec<String> = s
-        .eigenvalues
+fn unstable_list(eigenvalues: &[ComplexEigenvalue]) -> String {
+    let list: Vec<String> = eigenvalues
         .iter()
         .filter(|e| e.damping_ratio < UNSTABLE)
         .map(|e| format!("{:.2} / {:.4}", e.frequency_hz, e.damping_ratio))
