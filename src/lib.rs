@@ -9,3 +9,6 @@ pub mod export;
 pub mod output;
 pub mod render;
 pub mod solver;
+pub mod study;
+#[cfg(feature = "viewer")]
+pub mod viewer;

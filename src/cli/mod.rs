@@ -6,12 +6,15 @@ use clap::{Args, Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "railmodes", version, about = "Friction-induced unstable vibration modes of a wheelset-track system")]
 pub struct Cli {
+    /// Without a command: the viewer on the curved scenario at μ = 0.4.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The interactive viewer (the default): sliders, live re-solves, mode table, stability map.
+    View(view::ViewArgs),
     /// Normal modes of the tied, frictionless wheelset-track system (the paper's step 3).
     Modes(modes::ModesArgs),
     /// Complex eigenvalues with friction coupling (the paper's step 4), unstable modes first.
@@ -24,6 +27,12 @@ pub enum Command {
     Export(export::ExportArgs),
     /// Write the model as an ABAQUS/CalculiX input deck with a *FREQUENCY step.
     ExportInp(export_inp::ExportInpArgs),
+    /// Write the mesh and the complex modes as ParaView files (VTU + PVD).
+    ExportVtu(export_vtu::ExportVtuArgs),
+    /// Solve every combination of the varied parameters; CSV table and plots.
+    Sweep(sweep::SweepArgs),
+    /// Join the CSV tables of sweep shards into one.
+    Merge(merge::MergeArgs),
 }
 
 /// Options shared by every command that reads a scenario.
@@ -52,19 +61,27 @@ macro_rules! say {
 
 mod export;
 mod export_inp;
+mod export_vtu;
+mod merge;
 mod modes;
 mod paper;
 mod solve;
+mod sweep;
 mod threshold;
+mod view;
 
 /// Runs a parsed command; every failure is one line for the user.
 pub fn run(cli: Cli) -> Result<(), String> {
-    match cli.command {
+    match cli.command.unwrap_or_else(|| Command::View(view::ViewArgs::defaults())) {
+        Command::View(args) => view::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Solve(args) => solve::run(&args),
         Command::Threshold(args) => threshold::run(&args),
         Command::Paper(args) => paper::run(&args),
         Command::Export(args) => export::run(&args),
         Command::ExportInp(args) => export_inp::run(&args),
+        Command::ExportVtu(args) => export_vtu::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
+        Command::Merge(args) => merge::run(&args),
     }
 }

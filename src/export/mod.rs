@@ -8,6 +8,7 @@
 
 pub mod inp;
 pub mod solution;
+pub mod vtu;
 
 pub use solution::{solution_csv, solution_json};
 

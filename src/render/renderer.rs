@@ -414,6 +414,22 @@ impl Renderer {
 
     /// Renders one frame off-screen and reads it back as sRGB RGBA.
     pub fn render(&mut self, scene: &ModeScene, settings: &FrameSettings) -> Result<image::RgbaImage, RenderError> {
+        self.draw_offscreen(scene, settings, true)?;
+        let target = self.offscreen.as_ref().expect("draw_offscreen leaves the target");
+        target.read(&self.gpu)
+    }
+
+    /// Renders one frame off-screen without reading it back, for a UI that
+    /// shows the returned texture ([`OFFSCREEN_FORMAT`], single-sampled), so
+    /// that the window shows exactly the pixels an export writes.
+    pub fn draw(&mut self, scene: &ModeScene, settings: &FrameSettings) -> Result<&wgpu::Texture, RenderError> {
+        self.draw_offscreen(scene, settings, false)?;
+        Ok(self.offscreen.as_ref().expect("draw_offscreen leaves the target").texture())
+    }
+
+    /// Draws into the off-screen target (resized to the settings) and
+    /// submits, with the copy into the readback buffer if `copy`.
+    fn draw_offscreen(&mut self, scene: &ModeScene, settings: &FrameSettings, copy: bool) -> Result<(), RenderError> {
         if self.format != OFFSCREEN_FORMAT {
             return Err(RenderError::Settings(format!(
                 "off-screen frames need a renderer made for {OFFSCREEN_FORMAT:?}, this one draws {:?}",
@@ -429,10 +445,11 @@ impl Renderer {
         let drawn = self.encode(&mut encoder, target.views(), scene, settings);
         let result = drawn.and_then(|()| {
             self.gpu.checked("submitting the frame", || {
-                target.encode_copy(&mut encoder);
+                if copy {
+                    target.encode_copy(&mut encoder);
+                }
                 self.gpu.queue.submit([encoder.finish()]);
-            })?;
-            target.read(&self.gpu)
+            })
         });
         self.offscreen = Some(target);
         result

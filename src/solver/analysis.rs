@@ -3,6 +3,7 @@
 //! friction coupling; then any number of complex solves for new friction or
 //! damping parameters, which reuse everything before them.
 
+use faer::{c64, Col};
 use serde::Serialize;
 
 use super::complex::ComplexError;
@@ -12,8 +13,8 @@ use super::scenario::Scenario;
 use super::stability::{ComplexEigenvalue, ComplexMode, SolveParameters, Stability};
 use super::timings::Timings;
 
-/// Which eigenvalues of a solve get their complex mode shapes (one dense
-/// LU of the projected pencil each).
+/// Which eigenvalues of a solve get their complex mode shapes on the model
+/// (an expansion of the modal vector to every DOF each).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shapes {
     None,
@@ -40,6 +41,14 @@ pub struct ComplexSolution {
     pub band: (f64, f64),
     /// Every eigenvalue in the band, most unstable first.
     pub eigenvalues: Vec<ComplexEigenvalue>,
+    /// Per eigenvalue (same order): share of its kinetic energy in [high
+    /// rail, low rail, wheelset] (`Part::ALL` order), summing to 1.
+    pub locations: Vec<[f64; 3]>,
+    /// Per eigenvalue (same order): its right eigenvector in the projection
+    /// basis' coordinates, unit 2-norm (unit kinetic energy). Compare two
+    /// solves of one `Analysis` with `stability::mac`.
+    #[serde(skip)]
+    pub modal: Vec<Col<c64>>,
     /// The modes whose shapes were asked for, in the order of `eigenvalues`.
     #[serde(skip)]
     pub modes: Vec<ComplexMode>,
@@ -73,8 +82,9 @@ impl Analysis {
         timings: &mut Timings,
     ) -> Result<ComplexSolution, AnalysisError> {
         let pencil = timings.time("projected pencil", || self.stability.pencil(parameters))?;
-        let lambdas = timings.time("complex eigenvalues", || super::complex::quadratic_eigenvalues(&pencil))?;
-        let eigenvalues = self.stability.in_band(&lambdas, band);
+        let pairs = timings.time("complex eigenpairs", || self.stability.eigenpairs(&pencil, band))?;
+        let (eigenvalues, modal): (Vec<ComplexEigenvalue>, Vec<Col<c64>>) = pairs.into_iter().unzip();
+        let locations = timings.time("mode locations", || self.stability.locations(&modal));
         let wanted = |e: &ComplexEigenvalue| match shapes {
             Shapes::None => false,
             Shapes::Unstable(zeta) => e.damping_ratio < zeta,
@@ -83,14 +93,17 @@ impl Analysis {
         let modes = timings.time("mode shapes", || {
             eigenvalues
                 .iter()
-                .filter(|e| wanted(e))
-                .map(|e| self.stability.mode(&self.model, &self.tied, parameters, &pencil, e))
+                .zip(&modal)
+                .filter(|(e, _)| wanted(e))
+                .map(|(e, eta)| self.stability.expand(&self.model, &self.tied, parameters, e, eta))
                 .collect::<Result<Vec<_>, _>>()
         })?;
         Ok(ComplexSolution {
             parameters: *parameters,
             band,
             eigenvalues,
+            locations,
+            modal,
             modes,
             projected_on: self.stability.basis_size(),
         })

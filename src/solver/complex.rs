@@ -333,7 +333,7 @@ impl ModalFriction {
 
 /// Φᵀ A Φ for a sparse symmetric A, reading only the rows of Φ where A has
 /// entries (the dampers touch a few thousand of the model's DOFs).
-fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<f64> {
+pub(super) fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<f64> {
     let sym = a.symbolic();
     let k = phi.ncols();
     let touched: Vec<usize> = (0..a.ncols()).filter(|&c| sym.col_ptr()[c + 1] > sym.col_ptr()[c]).collect();
@@ -357,35 +357,188 @@ fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<f64> {
     phi_s.transpose() * &a_phi
 }
 
-/// Eigenvalues λ of (M λ² + C λ + K) φ = 0. Without damping they come from
-/// the k × k problem M⁻¹K φ = −λ² φ; otherwise from the companion form
-/// [[0, I], [−M⁻¹K, −M⁻¹C]] of size 2k (about eight times the work).
-pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexError> {
+/// Relative backward error ‖P(λ)η‖ / ((|λ|²‖M‖ + |λ|‖C‖ + ‖K‖) ‖η‖) above
+/// which a computed eigenpair is rejected. A backward-stable dense solve of
+/// the balanced linearisation gives ~1e-13; this flags a wrong pair, not
+/// round-off.
+const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative mismatch of Σλ and Σλ² against tr A and tr A² above which the
+/// computed spectrum is rejected (see `check_spectrum`).
+const TRACE_TOLERANCE: f64 = 1e-8;
+
+/// The pencil as a standard eigenproblem. Without damping the k × k M⁻¹K,
+/// whose eigenvalues are s = −λ² with the same eigenvectors η; otherwise the
+/// 2k × 2k companion matrix [[0, γI], [−M⁻¹K/γ, −M⁻¹C]] of the state
+/// z = [γη; λη]. γ balances the two off-diagonal blocks, so that the QR
+/// backward error ε‖A‖ stays near ε|λ|max instead of ε ω²max.
+enum Linearized {
+    Undamped(Mat<f64>),
+    Damped { companion: Mat<f64>, k: usize },
+}
+
+fn linearize(p: &QuadraticPencil) -> Result<Linearized, ComplexError> {
     let k = p.mass.nrows();
+    let matrices = [&p.mass, &p.damping, &p.stiffness];
+    if matrices.iter().any(|m| m.nrows() != k || m.ncols() != k) {
+        return Err(ComplexError::BadCoupling("the projected M, C and K must be square and of one size".into()));
+    }
+    if matrices.iter().any(|m| (0..k).any(|j| (0..k).any(|i| !m[(i, j)].is_finite()))) {
+        return Err(ComplexError::BadCoupling("the projected pencil has non-finite entries".into()));
+    }
     let lu = p.mass.partial_piv_lu();
     let u = lu.U();
     let (lo, hi) = (0..k).map(|i| u[(i, i)].abs()).fold((f64::INFINITY, 0.0f64), |(lo, hi), d| (lo.min(d), hi.max(d)));
-    if !(lo > 1e-12 * hi) {
+    if k > 0 && !(lo > 1e-12 * hi) {
         return Err(ComplexError::SingularMass);
     }
-    let not_converged = |e| ComplexError::Eigen(EigenError::NotConverged(format!("{e:?}")));
     let mk = lu.solve(&p.stiffness);
-    let undamped = (0..k).all(|j| (0..k).all(|i| p.damping[(i, j)] == 0.0));
-    if undamped {
-        let squares = mk.eigenvalues().map_err(not_converged)?;
-        return Ok(squares.into_iter().flat_map(|s: c64| {
-            let l = (-s).sqrt();
-            [l, -l]
-        }).collect());
+    if (0..k).all(|j| (0..k).all(|i| p.damping[(i, j)] == 0.0)) {
+        return Ok(Linearized::Undamped(mk));
     }
     let mc = lu.solve(&p.damping);
-    let a = Mat::from_fn(2 * k, 2 * k, |i, j| match (i < k, j < k) {
+    let gamma = match (mk.norm_l2() / (k as f64).sqrt()).sqrt() {
+        g if g.is_finite() && g > 0.0 => g,
+        _ => 1.0,
+    };
+    let companion = Mat::from_fn(2 * k, 2 * k, |i, j| match (i < k, j < k) {
         (true, true) => 0.0,
-        (true, false) => if j - k == i { 1.0 } else { 0.0 },
-        (false, true) => -mk[(i - k, j)],
+        (true, false) => if j - k == i { gamma } else { 0.0 },
+        (false, true) => -mk[(i - k, j)] / gamma,
         (false, false) => -mc[(i - k, j - k)],
     });
-    a.eigenvalues().map_err(not_converged)
+    Ok(Linearized::Damped { companion, k })
+}
+
+/// Eigenvalues λ of (M λ² + C λ + K) φ = 0: without damping from the k × k
+/// problem M⁻¹K φ = −λ² φ; otherwise from the 2k companion form (about eight
+/// times the work). The spectrum is checked against the traces.
+pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexError> {
+    match linearize(p)? {
+        Linearized::Undamped(mk) => {
+            let squares = mk.eigenvalues().map_err(not_converged)?;
+            check_spectrum(&mk, &squares)?;
+            Ok(squares.into_iter().flat_map(|s| square_roots(s)).collect())
+        }
+        Linearized::Damped { companion, .. } => {
+            let values = companion.eigenvalues().map_err(not_converged)?;
+            check_spectrum(&companion, &values)?;
+            Ok(values)
+        }
+    }
+}
+
+/// The eigenvalues λ that `wanted` selects, each with its right eigenvector
+/// η (unit 2-norm), from one dense eigendecomposition of the linearisation
+/// (values and vectors cost about 1.5–2 times the values alone). The
+/// spectrum is checked against the traces and every returned pair by its
+/// residual; a pair that fails it gets its vector by inverse iteration.
+pub fn quadratic_eigenpairs(p: &QuadraticPencil, wanted: impl Fn(c64) -> bool) -> Result<Vec<(c64, Col<c64>)>, ComplexError> {
+    let unit = |v: faer::ColRef<'_, c64>| {
+        let norm = v.norm_l2();
+        Col::from_fn(v.nrows(), |i| v[i] / norm)
+    };
+    let pairs: Vec<(c64, Col<c64>)> = match linearize(p)? {
+        Linearized::Undamped(mk) => {
+            let evd = mk.eigen().map_err(not_converged)?;
+            let squares: Vec<c64> = (0..mk.nrows()).map(|j| evd.S()[j]).collect();
+            check_spectrum(&mk, &squares)?;
+            squares
+                .iter()
+                .enumerate()
+                .flat_map(|(j, &s)| square_roots(s).map(|l| (j, l)))
+                .filter(|&(_, l)| wanted(l))
+                .map(|(j, l)| (l, unit(evd.U().col(j))))
+                .collect()
+        }
+        Linearized::Damped { companion, k } => {
+            let evd = companion.eigen().map_err(not_converged)?;
+            let values: Vec<c64> = (0..2 * k).map(|j| evd.S()[j]).collect();
+            check_spectrum(&companion, &values)?;
+            // z = [γη; λη]: the upper half is η up to scale.
+            (0..2 * k)
+                .filter(|&j| wanted(values[j]))
+                .map(|j| (values[j], unit(evd.U().col(j).subrows(0, k))))
+                .collect()
+        }
+    };
+    // A vector of a close pair (the two rails' twin modes) can come out of
+    // the back-substitution with a backward error far above round-off; it
+    // is recomputed by inverse iteration, which checks its own residual.
+    let residual = residuals(p, &pairs);
+    pairs
+        .into_iter()
+        .zip(residual)
+        .map(|((lambda, eta), r)| {
+            if r <= RESIDUAL_TOLERANCE {
+                Ok((lambda, eta))
+            } else {
+                quadratic_eigenvector(p, lambda).map(|eta| (lambda, eta))
+            }
+        })
+        .collect()
+}
+
+/// ±√(−s): the two λ of one eigenvalue s of M⁻¹K.
+fn square_roots(s: c64) -> [c64; 2] {
+    let l = (-s).sqrt();
+    [l, -l]
+}
+
+fn not_converged(e: faer::linalg::evd::EvdError) -> ComplexError {
+    ComplexError::Eigen(EigenError::NotConverged(format!("dense eigen solve: {e:?}")))
+}
+
+/// Σλ = tr A and Σλ² = tr A² hold for any square A. faer reports only
+/// non-finite input as a failure; an unconverged QR iteration would leave
+/// unreduced blocks whose diagonal still sums to tr A but whose squares miss
+/// tr A², so both sums are checked (O(n²), against the size of their terms).
+fn check_spectrum(a: &Mat<f64>, values: &[c64]) -> Result<(), ComplexError> {
+    let n = a.nrows();
+    let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
+    let (mut trace2, mut trace2_scale) = (0.0, 0.0);
+    for j in 0..n {
+        for i in 0..n {
+            trace2 += a[(i, j)] * a[(j, i)];
+            trace2_scale += (a[(i, j)] * a[(j, i)]).abs();
+        }
+    }
+    let sum: c64 = values.iter().sum();
+    let sum2: c64 = values.iter().map(|l| l * l).sum();
+    let scale: f64 = values.iter().map(|l| l.norm()).sum();
+    let scale2: f64 = values.iter().map(|l| l.norm_sqr()).sum::<f64>().max(trace2_scale);
+    let (miss, miss2) = ((sum - trace).norm(), (sum2 - trace2).norm());
+    if values.len() != n || miss > TRACE_TOLERANCE * scale || miss2 > TRACE_TOLERANCE * scale2 {
+        return Err(ComplexError::Eigen(EigenError::NotConverged(format!(
+            "dense eigen solve: {} eigenvalues of a {n} × {n} matrix miss its trace by {:.1e} and the trace of its square by {:.1e} (relative)",
+            values.len(),
+            miss / scale.max(f64::MIN_POSITIVE),
+            miss2 / scale2.max(f64::MIN_POSITIVE)
+        ))));
+    }
+    Ok(())
+}
+
+/// The relative backward error of each pair (see `RESIDUAL_TOLERANCE`), with
+/// the pencil applied to all vectors at once (three real matrix products).
+fn residuals(p: &QuadraticPencil, pairs: &[(c64, Col<c64>)]) -> Vec<f64> {
+    let (k, w) = (p.mass.nrows(), pairs.len());
+    // [Re V, Im V]
+    let v = Mat::from_fn(k, 2 * w, |i, j| if j < w { pairs[j].1[i].re } else { pairs[j - w].1[i].im });
+    let (mv, cv, kv) = (&p.mass * &v, &p.damping * &v, &p.stiffness * &v);
+    let (norm_m, norm_c, norm_k) = (p.mass.norm_l2(), p.damping.norm_l2(), p.stiffness.norm_l2());
+    pairs
+        .iter()
+        .enumerate()
+        .map(|(j, (lambda, eta))| {
+            let at = |x: &Mat<f64>, i: usize| c64::new(x[(i, j)], x[(i, j + w)]);
+            let residual = (0..k)
+                .map(|i| (lambda * lambda * at(&mv, i) + lambda * at(&cv, i) + at(&kv, i)).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            residual / ((lambda.norm_sqr() * norm_m + lambda.norm() * norm_c + norm_k) * eta.norm_l2())
+        })
+        .collect()
 }
 
 /// The right eigenvector η of P(λ) = M λ² + C λ + K for a computed
@@ -425,61 +578,13 @@ pub fn damping_ratio(lambda: c64) -> f64 {
 mod tests {
     use super::*;
     use crate::solver::eigen::dense::generalized_symmetric;
+    use crate::solver::two_dof::TwoDofModel as TwoDof;
 
-    /// The minimal friction-tied model, worked out by hand. Wheel point mass
-    /// m_w with DOFs (u_x, u_z) on a coupled spring [[k11, k12], [k12, k22]];
-    /// rail point mass m_r with DOF v_z on spring k_r; tie u_z = v_z = w;
-    /// friction along x on the wheel, ΔF = μ ΔN. Eliminating ΔN with the wheel's
-    /// z row gives, in q = (u_x, w),
-    ///   M = [[m_w, −μ m_w], [0, m_w + m_r]],
-    ///   K = [[k11 − μ k12, k12 − μ k22], [k12, k22 + k_r]],
-    /// so s = −λ² solves A s² + B s + C = 0 with A = m_w (m_w + m_r),
-    /// B = −[(k11 − μ k12)(m_w + m_r) + m_w (k22 + k_r) + μ m_w k12],
-    /// C = (k11 − μ k12)(k22 + k_r) − k12 (k12 − μ k22).
-    /// Flutter (complex s) sets in where B² = 4 A C, a quadratic in μ.
-    struct TwoDof {
-        mw: f64,
-        mr: f64,
-        k11: f64,
-        k12: f64,
-        k22: f64,
-        kr: f64,
-    }
-
+    /// The minimal friction-tied model worked out by hand (closed form in
+    /// `two_dof`), here run through the code path.
     const SYSTEM: TwoDof = TwoDof { mw: 2.0, mr: 3.0, k11: 4.0e6, k12: 1.5e6, k22: 2.0e6, kr: 1.0e6 };
 
     impl TwoDof {
-        fn coefficients(&self, mu: f64) -> (f64, f64, f64) {
-            let mt = self.mw + self.mr;
-            let a = self.mw * mt;
-            let b = -((self.k11 - mu * self.k12) * mt + self.mw * (self.k22 + self.kr) + mu * self.mw * self.k12);
-            let c = (self.k11 - mu * self.k12) * (self.k22 + self.kr) - self.k12 * (self.k12 - mu * self.k22);
-            (a, b, c)
-        }
-
-        /// The four λ in closed form.
-        fn eigenvalues(&self, mu: f64) -> Vec<c64> {
-            let (a, b, c) = self.coefficients(mu);
-            let disc = c64::new(b * b - 4.0 * a * c, 0.0).sqrt();
-            let mut out = Vec::new();
-            for s in [(c64::new(-b, 0.0) + disc) / (2.0 * a), (c64::new(-b, 0.0) - disc) / (2.0 * a)] {
-                let l = (-s).sqrt();
-                out.extend([l, -l]);
-            }
-            out
-        }
-
-        /// Smallest μ > 0 with B(μ)² − 4 A C(μ) = 0: B = b0 + b1 μ and
-        /// C = c0 + c1 μ are linear in μ, so the condition is a quadratic.
-        fn flutter_threshold(&self) -> f64 {
-            let (a, b0, c0) = self.coefficients(0.0);
-            let (_, b1, c1) = self.coefficients(1.0);
-            let (b1, c1) = (b1 - b0, c1 - c0);
-            let (qa, qb, qc) = (b1 * b1, 2.0 * b0 * b1 - 4.0 * a * c1, b0 * b0 - 4.0 * a * c0);
-            let root = (qb * qb - 4.0 * qa * qc).sqrt();
-            [(-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)].into_iter().filter(|&m| m > 0.0).fold(f64::INFINITY, f64::min)
-        }
-
         /// The same system through the code path: sparse full matrices, the
         /// tie eliminated by DofReduction, all normal modes, projection, eigen.
         fn solved(&self, mu: f64) -> Vec<c64> {
@@ -522,8 +627,9 @@ mod tests {
         }
     }
 
-    /// The eigenvector from inverse iteration, carried back to the physical
-    /// DOFs, must satisfy the rail's own equation: the rail mass sees only
+    /// The eigenvector, from inverse iteration and from the eigen solve's
+    /// eigenpairs, carried back to the physical DOFs, must satisfy the rail's
+    /// own equation: the rail mass sees only
     /// the reaction, so ΔN = −(λ² m_r + k_r) v_z, while the code reads ΔN
     /// from the wheel's eliminated row. Below and above flutter, with and
     /// without damping.
@@ -533,8 +639,11 @@ mod tests {
             let (modal, modes, reduction) = SYSTEM.projected(a);
             let coupling = TwoDof::coupling(mu);
             let pencil = modal.pencil(&coupling).unwrap();
-            for lambda in quadratic_eigenvalues(&pencil).unwrap() {
-                let eta = quadratic_eigenvector(&pencil, lambda).unwrap();
+            let by_inverse_iteration =
+                quadratic_eigenvalues(&pencil).unwrap().into_iter().map(|l| (l, quadratic_eigenvector(&pencil, l).unwrap()));
+            let from_eigen_solve = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+            assert_eq!(from_eigen_solve.len(), 4);
+            for (lambda, eta) in by_inverse_iteration.chain(from_eigen_solve) {
                 let dn = modal.normal_force_fluctuation(&coupling, lambda, &eta).unwrap()[0];
                 let q: Vec<c64> = (0..2).map(|r| (0..2).map(|j| eta[j] * modes.vectors[(r, j)]).sum()).collect();
                 let expand = |part: fn(&c64) -> f64| {
@@ -601,5 +710,88 @@ mod tests {
         }
         println!("flutter threshold: bisection {hi:.9}, closed form {exact:.9}");
         assert!((hi - exact).abs() < 1e-6, "{hi} vs {exact}");
+    }
+
+    /// The eigenpairs' eigenvalues are the closed-form ones (as
+    /// `quadratic_eigenvalues`), through both linearisations.
+    #[test]
+    fn two_dof_eigenpairs_match_closed_form() {
+        for mu in [0.2, 2.5] {
+            let pencil = SYSTEM.projected(0.0).0.pencil(&TwoDof::coupling(mu)).unwrap();
+            let pairs = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+            for b in SYSTEM.eigenvalues(mu) {
+                let nearest = pairs.iter().map(|(a, _)| (a - b).norm()).fold(f64::INFINITY, f64::min);
+                assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no eigenpair near {b}");
+            }
+        }
+        // Damped: the same values as the eigenvalue-only solve.
+        let pencil = SYSTEM.projected(40.0).0.pencil(&TwoDof::coupling(2.5)).unwrap();
+        let values = quadratic_eigenvalues(&pencil).unwrap();
+        let pairs = quadratic_eigenpairs(&pencil, |l| l.im > 0.0).unwrap();
+        assert_eq!(pairs.len(), 2);
+        for (l, _) in &pairs {
+            assert!(values.iter().any(|v| (v - l).norm() <= 1e-12 * l.norm()), "{l} not in {values:?}");
+        }
+    }
+
+    fn pencil_2x2(mass: [[f64; 2]; 2], damping: f64) -> QuadraticPencil {
+        QuadraticPencil {
+            mass: Mat::from_fn(2, 2, |i, j| mass[i][j]),
+            damping: Mat::from_fn(2, 2, |i, j| if i == j { damping } else { 0.0 }),
+            stiffness: Mat::from_fn(2, 2, |i, j| [[4.0e6, -1.0e6], [-1.0e6, 2.0e6]][i][j]),
+        }
+    }
+
+    /// A projected mass matrix of rank 1 (two equal rows) is the one-line
+    /// `SingularMass` error of both solves, damped or not.
+    #[test]
+    fn singular_projected_mass_is_a_clear_error() {
+        for damping in [0.0, 10.0] {
+            let pencil = pencil_2x2([[1.0, 2.0], [1.0, 2.0]], damping);
+            for e in [quadratic_eigenvalues(&pencil).unwrap_err(), quadratic_eigenpairs(&pencil, |_| true).unwrap_err()] {
+                assert!(matches!(e, ComplexError::SingularMass), "{e:?}");
+                assert!(!e.to_string().contains('\n') && e.to_string().contains("singular"), "{e}");
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_pencil_is_a_clear_error() {
+        let mut pencil = pencil_2x2([[1.0, 0.0], [0.0, 1.0]], 0.0);
+        pencil.stiffness[(1, 0)] = f64::NAN;
+        let e = quadratic_eigenvalues(&pencil).unwrap_err().to_string();
+        assert!(e.contains("non-finite"), "{e}");
+    }
+
+    /// What a QR iteration that stopped early reports: the diagonal of an
+    /// unreduced block as its eigenvalues. Their sum is still tr A, their
+    /// squares are not tr A²: the check must fail, and pass on the true ones.
+    #[test]
+    fn spectrum_check_rejects_an_unconverged_block() {
+        let a = Mat::from_fn(3, 3, |i, j| [[2.0, 3.0, 0.5], [-4.0, 1.0, 0.25], [0.0, 0.0, 5.0]][i][j]);
+        // The upper 2 × 2 block has eigenvalues (3 ± i√47)/2.
+        let root = 47f64.sqrt() / 2.0;
+        let exact = [c64::new(1.5, root), c64::new(1.5, -root), c64::new(5.0, 0.0)];
+        check_spectrum(&a, &exact).unwrap();
+        let diagonal = [c64::new(2.0, 0.0), c64::new(1.0, 0.0), c64::new(5.0, 0.0)];
+        let e = check_spectrum(&a, &diagonal).unwrap_err();
+        assert!(matches!(e, ComplexError::Eigen(EigenError::NotConverged(_))), "{e:?}");
+        assert!(e.to_string().contains("trace"), "{e}");
+        let missing = check_spectrum(&a, &exact[..2]).unwrap_err();
+        assert!(matches!(missing, ComplexError::Eigen(EigenError::NotConverged(_))), "{missing:?}");
+    }
+
+    /// A pair whose vector is not an eigenvector shows a large backward
+    /// error, the true pairs round-off; inverse iteration at a λ that is not
+    /// an eigenvalue is a one-line error, not a wrong vector.
+    #[test]
+    fn residual_check_rejects_a_wrong_eigenvector() {
+        let pencil = SYSTEM.projected(40.0).0.pencil(&TwoDof::coupling(0.9)).unwrap();
+        let mut pairs = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+        assert!(residuals(&pencil, &pairs).iter().all(|&r| r < 1e-12), "{:?}", residuals(&pencil, &pairs));
+        pairs[0].1 = pairs[2].1.clone();
+        assert!(residuals(&pencil, &pairs)[0] > 1e-3);
+        let e = quadratic_eigenvector(&pencil, pairs[0].0 * 1.01).unwrap_err().to_string();
+        assert!(e.contains("relative residual") && !e.contains('\n'), "{e}");
     }
 }

@@ -24,6 +24,7 @@ pub mod statics;
 pub mod threshold;
 pub mod timings;
 pub mod track;
+pub mod two_dof;
 #[cfg(test)]
 mod verification;
 pub mod wheelset;

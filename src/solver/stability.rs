@@ -1,15 +1,17 @@
 //! The complex eigenvalue step on the whole model: the friction contacts of
 //! the model handed to the projected Yuan elimination (`complex`), each
 //! eigenvalue's frequency, effective damping ratio and corrugation
-//! wavelength, and for chosen modes the complex shape, where its energy sits
-//! and the normal contact force fluctuation.
+//! wavelength, its eigenvector in modal coordinates and where its kinetic
+//! energy sits; for chosen modes the complex shape on the model and the
+//! normal contact force fluctuation.
 
-use faer::{c64, Mat};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{c64, Col, Mat};
 use serde::Serialize;
 
 use super::complex::{
-    damping_ratio, quadratic_eigenvalues, quadratic_eigenvector, ComplexError, Coupling, FrictionContact, FullMatrices,
-    ModalFriction, QuadraticPencil, ReducedFriction, ReducedSystem,
+    damping_ratio, modal_matrix, quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, ComplexError,
+    Coupling, FrictionContact, FullMatrices, ModalFriction, QuadraticPencil, ReducedFriction, ReducedSystem,
 };
 use super::eigen::{residual_modes, EigenError, NormalModes};
 use super::model::{Model, Part};
@@ -108,6 +110,10 @@ pub struct Stability {
     /// asks for it) the static-correction Ritz vectors of the friction
     /// directions.
     basis: NormalModes,
+    /// Φᵀ M_p Φ for the high and the low rail (`Part::ALL` order): with the
+    /// M-orthonormal basis, a modal vector η has kinetic energy ηᴴη in all and
+    /// ηᴴ (Φᵀ M_p Φ) η in rail p.
+    rail_mass: [Mat<f64>; 2],
     statics: StaticProblem,
     speed: f64,
 }
@@ -131,9 +137,11 @@ impl Stability {
             basis.eigenvalues.extend(&extra.eigenvalues);
             basis.vectors = faer::concat![[basis.vectors, extra.vectors]];
         }
+        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| modal_matrix(&rail_mass_block(model, tied, rail), &basis.vectors));
         Ok(Stability {
             modal: ModalFriction::new(reduced, &tied.damping_groups, &basis),
             basis,
+            rail_mass,
             statics: model.static_problem.clone(),
             speed: model.scenario.speed(),
         })
@@ -169,22 +177,56 @@ impl Stability {
     /// The eigenvalues of `lambdas` with Im λ > 0 and f in `band`, most
     /// unstable first.
     pub fn in_band(&self, lambdas: &[c64], band: (f64, f64)) -> Vec<ComplexEigenvalue> {
-        let tau = 2.0 * std::f64::consts::PI;
-        let mut out: Vec<ComplexEigenvalue> = lambdas
-            .iter()
-            .filter(|l| l.im > 0.0)
-            .map(|&l| {
-                let f = l.im / tau;
-                ComplexEigenvalue { real: l.re, imag: l.im, frequency_hz: f, damping_ratio: damping_ratio(l), wavelength: self.speed / f }
-            })
-            .filter(|e| e.frequency_hz >= band.0 && e.frequency_hz <= band.1)
-            .collect();
+        let mut out: Vec<ComplexEigenvalue> =
+            lambdas.iter().map(|&l| self.describe(l)).filter(|e| within(e, band)).collect();
         out.sort_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio));
         out
     }
 
-    /// The complex mode of a computed eigenvalue: its eigenvector, expanded
-    /// to every DOF of the model, its energy shares and ΔN.
+    /// Every eigenvalue of `pencil` with Im λ > 0 and f in `band`, most
+    /// unstable first, with its right eigenvector in the basis' (modal)
+    /// coordinates, unit 2-norm, i.e. unit kinetic energy.
+    pub fn eigenpairs(
+        &self,
+        pencil: &QuadraticPencil,
+        band: (f64, f64),
+    ) -> Result<Vec<(ComplexEigenvalue, Col<c64>)>, ComplexError> {
+        let pairs = quadratic_eigenpairs(pencil, |l| within(&self.describe(l), band))?;
+        let mut out: Vec<_> = pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
+        out.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
+        Ok(out)
+    }
+
+    /// Share of each modal vector's kinetic energy in [high rail, low rail,
+    /// wheelset] (`Part::ALL` order), read on the modal coordinates with the
+    /// projected rail mass blocks: no expansion to the model. For a real
+    /// symmetric block P, ηᴴPη = Re ηᵀ P Re η + Im ηᵀ P Im η, so all vectors
+    /// take one real matrix product per rail.
+    pub fn locations(&self, modal: &[Col<c64>]) -> Vec<[f64; 3]> {
+        let (k, w) = (self.basis_size(), modal.len());
+        let v = Mat::from_fn(k, 2 * w, |i, j| if j < w { modal[j][i].re } else { modal[j - w][i].im });
+        let energy = self.rail_mass.each_ref().map(|p| {
+            let pv = p * &v;
+            (0..2 * w).map(|j| (0..k).map(|i| v[(i, j)] * pv[(i, j)]).sum::<f64>()).collect::<Vec<f64>>()
+        });
+        (0..w)
+            .map(|j| {
+                let total = modal[j].norm_l2().powi(2);
+                let [high, low] = energy.each_ref().map(|e| (e[j] + e[j + w]) / total);
+                [high, low, (1.0 - high - low).max(0.0)]
+            })
+            .collect()
+    }
+
+    fn describe(&self, l: c64) -> ComplexEigenvalue {
+        let f = l.im / (2.0 * std::f64::consts::PI);
+        ComplexEigenvalue { real: l.re, imag: l.im, frequency_hz: f, damping_ratio: damping_ratio(l), wavelength: self.speed / f }
+    }
+
+    /// The complex mode of a computed eigenvalue: its eigenvector by inverse
+    /// iteration on the pencil (one dense LU), then as `expand`. Where the
+    /// modal vector is at hand (`eigenpairs`, `ComplexSolution::modal`), call
+    /// `expand` directly.
     pub fn mode(
         &self,
         model: &Model,
@@ -193,10 +235,30 @@ impl Stability {
         pencil: &QuadraticPencil,
         eigenvalue: &ComplexEigenvalue,
     ) -> Result<ComplexMode, ComplexError> {
+        let eta = quadratic_eigenvector(pencil, eigenvalue.lambda())?;
+        self.expand(model, tied, params, eigenvalue, &eta)
+    }
+
+    /// The complex mode of an eigenpair (λ, η), η in modal coordinates: the
+    /// shape expanded to every DOF of the model, its energy shares and ΔN.
+    pub fn expand(
+        &self,
+        model: &Model,
+        tied: &TiedSystem,
+        params: &SolveParameters,
+        eigenvalue: &ComplexEigenvalue,
+        eta: &Col<c64>,
+    ) -> Result<ComplexMode, ComplexError> {
         let lambda = eigenvalue.lambda();
-        let eta = quadratic_eigenvector(pencil, lambda)?;
-        // u = T Φ η, real and imaginary parts expanded separately.
         let phi = &self.basis.vectors;
+        if eta.nrows() != phi.ncols() {
+            return Err(ComplexError::BadCoupling(format!(
+                "a modal vector of {} entries for a basis of {}",
+                eta.nrows(),
+                phi.ncols()
+            )));
+        }
+        // u = T Φ η, real and imaginary parts expanded separately.
         let q = Mat::from_fn(phi.nrows(), 2, |r, part| {
             (0..eta.nrows()).map(|j| phi[(r, j)] * if part == 0 { eta[j].re } else { eta[j].im }).sum()
         });
@@ -207,14 +269,53 @@ impl Stability {
         for z in &mut shape {
             *z *= inverse;
         }
-        let normal = self.modal.normal_force_fluctuation(&params.coupling(&self.statics)?, lambda, &eta)?;
+        let normal = self.modal.normal_force_fluctuation(&params.coupling(&self.statics)?, lambda, eta)?;
         Ok(ComplexMode {
             eigenvalue: *eigenvalue,
-            location: kinetic_energy_shares(model, &shape),
+            location: self.locations(std::slice::from_ref(eta))[0],
             normal_force: [normal[0] * inverse, normal[1] * inverse],
             shape,
         })
     }
+}
+
+/// Im λ > 0 and f in `band`.
+fn within(e: &ComplexEigenvalue, band: (f64, f64)) -> bool {
+    e.imag > 0.0 && e.frequency_hz >= band.0 && e.frequency_hz <= band.1
+}
+
+/// Modal assurance criterion |aᴴb|² / (aᴴa bᴴb) of two modal vectors of one
+/// `Stability` (the same basis): 1 for the same mode shape, 0 for shapes
+/// that share no kinetic energy. The basis is M-orthonormal, so this equals
+/// the mass-weighted MAC |uᴴMv|² / (uᴴMu vᴴMv) of the shapes u = TΦa,
+/// v = TΦb on the model, without expanding them. Vectors from two analyses
+/// with different normal modes are not comparable this way.
+pub fn mac(a: &Col<c64>, b: &Col<c64>) -> f64 {
+    let ab: c64 = (0..a.nrows()).map(|i| a[i].conj() * b[i]).sum();
+    ab.norm_sqr() / (a.norm_l2().powi(2) * b.norm_l2().powi(2))
+}
+
+/// The mass matrix entries of one rail on the tied (reduced) DOFs. The mass
+/// matrix has no entries between parts, and every rail DOF is either fixed
+/// or kept as it is by the tie reduction (the eliminated DOFs are the
+/// wheelset's), so the rail's kinetic energy is qᵀ M_rail q on the reduced
+/// vector q.
+fn rail_mass_block(model: &Model, tied: &TiedSystem, rail: Part) -> SparseColMat<usize, f64> {
+    let parts = model.dof_parts();
+    let m = &model.matrices.mass;
+    let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let reduced = |d: usize| tied.reduction.identity_index(d);
+    let mut entries = Vec::new();
+    for c in (0..model.ndof).filter(|&c| parts[c] == rail) {
+        let Some(rc) = reduced(c) else { continue };
+        for p in col_ptr[c]..col_ptr[c + 1] {
+            if let Some(rr) = reduced(row_idx[p]) {
+                entries.push(Triplet::new(rr, rc, val[p]));
+            }
+        }
+    }
+    let n = tied.reduction.reduced_len();
+    SparseColMat::try_new_from_triplets(n, n, &entries).expect("reduced indices are below the reduced size")
 }
 
 /// The translation component of largest modulus (solid DOFs and the first
@@ -231,23 +332,101 @@ fn largest_translation(model: &Model, shape: &[c64]) -> c64 {
     best
 }
 
-/// Share of the kinetic energy u^H M_p u of each part p (the mass matrix has
-/// no entries between parts: each element belongs to one).
-fn kinetic_energy_shares(model: &Model, shape: &[c64]) -> [f64; 3] {
-    let parts = model.dof_parts();
-    let m = &model.matrices.mass;
-    let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-    let mut energy = [0.0; 3];
-    for c in 0..model.ndof {
-        for p in col_ptr[c]..col_ptr[c + 1] {
-            let r = row_idx[p];
-            energy[parts[c].index()] += val[p] * (shape[r].conj() * shape[c]).re;
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::analysis::{Analysis, Shapes};
+    use crate::solver::timings::Timings;
+
+    /// The damped curved scenario on a small model (6 m rails, coarse wheel
+    /// mesh, low cutoff) so that every mode can be expanded in a unit test.
+    fn small_damped() -> (Analysis, SolveParameters) {
+        let overrides: Vec<String> = [
+            "track.rail_length=6.0",
+            "mesh.rail_element_length=0.15",
+            "mesh.wheel_circumferential_divisions=8",
+            "mesh.wheel_element_size=0.08",
+            "analysis.cutoff_hz=1500",
+        ]
+        .map(String::from)
+        .to_vec();
+        let text = include_str!("../../assets/curved-r300-damped.toml");
+        let scenario = Scenario::from_toml_str(text, "curved-r300-damped", &overrides).unwrap();
+        let analysis = Analysis::run(&scenario, &mut Timings::default()).unwrap();
+        (analysis, SolveParameters::from_scenario(&scenario))
+    }
+
+    /// The locations read on the modal vectors with the projected rail mass
+    /// blocks equal the kinetic energy shares summed over the full model's
+    /// mass matrix on the expanded shapes; the eigenpairs' eigenvalues equal
+    /// the eigenvalue-only solve's; the expansion of the modal vector equals
+    /// the inverse-iteration mode; and `mac` on modal vectors equals the
+    /// mass-weighted MAC of the expanded shapes. Damped (companion form) and
+    /// undamped (k × k form).
+    #[test]
+    fn modal_locations_and_mac_equal_full_model_values() {
+        let (analysis, damped) = small_damped();
+        let band = (20.0, 750.0);
+        for params in [damped, SolveParameters { damping: [0.0; 5], ..damped }] {
+            let solution = analysis.solve(&params, band, Shapes::All, &mut Timings::default()).unwrap();
+            let n = solution.eigenvalues.len();
+            println!("damping {:?}: {n} modes in the band, basis {}", params.damping, solution.projected_on);
+            assert!(n >= 10 && solution.modes.len() == n && solution.locations.len() == n && solution.modal.len() == n);
+            let values = analysis.stability.eigenvalues(&params, band).unwrap();
+            assert_eq!(values.len(), n);
+            for (a, b) in solution.eigenvalues.iter().zip(&values) {
+                assert!((a.lambda() - b.lambda()).norm() <= 1e-9 * b.lambda().norm(), "{a:?} vs {b:?}");
+            }
+            let model = &analysis.model;
+            for (j, mode) in solution.modes.iter().enumerate() {
+                let full = kinetic_energy_shares(model, &mode.shape);
+                for p in 0..3 {
+                    assert!((full[p] - solution.locations[j][p]).abs() < 1e-9, "mode {j}: {full:?} vs {:?}", solution.locations[j]);
+                }
+            }
+            let pencil = analysis.stability.pencil(&params).unwrap();
+            let first = &solution.modes[0];
+            let inverse = analysis.stability.mode(model, &analysis.tied, &params, &pencil, &first.eigenvalue).unwrap();
+            let apart = inverse.shape.iter().zip(&first.shape).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+            assert!(apart < 1e-7, "inverse iteration and eigenpair shapes differ by {apart:e}");
+            let weighted = |u: &[c64], v: &[c64]| {
+                let m = &model.matrices.mass;
+                let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+                let mut uv = c64::new(0.0, 0.0);
+                for c in 0..model.ndof {
+                    for p in col_ptr[c]..col_ptr[c + 1] {
+                        uv += u[row_idx[p]].conj() * val[p] * v[c];
+                    }
+                }
+                uv
+            };
+            for (a, b) in [(0, 0), (0, 1), (1, 2), (2, n - 1), (3, 4)] {
+                let (u, v) = (&solution.modes[a].shape, &solution.modes[b].shape);
+                let shapes = weighted(u, v).norm_sqr() / (weighted(u, u).re * weighted(v, v).re);
+                let modal = mac(&solution.modal[a], &solution.modal[b]);
+                assert!((shapes - modal).abs() < 1e-9, "MAC({a}, {b}): {modal} on modal vectors, {shapes} on shapes");
+            }
         }
     }
-    let total: f64 = energy.iter().sum();
-    let mut shares = [0.0; 3];
-    for part in Part::ALL {
-        shares[part.index()] = energy[part.index()] / total;
+
+    /// Share of the kinetic energy u^H M_p u of each part p (the mass matrix has
+    /// no entries between parts: each element belongs to one).
+    fn kinetic_energy_shares(model: &Model, shape: &[c64]) -> [f64; 3] {
+        let parts = model.dof_parts();
+        let m = &model.matrices.mass;
+        let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+        let mut energy = [0.0; 3];
+        for c in 0..model.ndof {
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                let r = row_idx[p];
+                energy[parts[c].index()] += val[p] * (shape[r].conj() * shape[c]).re;
+            }
+        }
+        let total: f64 = energy.iter().sum();
+        let mut shares = [0.0; 3];
+        for part in Part::ALL {
+            shares[part.index()] = energy[part.index()] / total;
+        }
+        shares
     }
-    shares
 }

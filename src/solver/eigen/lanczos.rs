@@ -4,8 +4,9 @@
 //! eigenvalue λ to θ = 1/(λ − σ), so the eigenvalues nearest σ converge first and the slice edges
 //! last. σ sits inside the slice, moved towards the side with the denser neighbour (see
 //! `slicing`). The basis Q is kept M-orthonormal by full reorthogonalisation (classical
-//! Gram–Schmidt, twice) and stored together with MQ, so each block step costs one block solve, one
-//! product with M and four passes over the basis. The slice's Sturm count says how many pairs to
+//! Gram–Schmidt, a second pass only for a block the first pass left short: see `orthonormalize`)
+//! and stored together with MQ, so each block step costs one block solve, one or two products with
+//! M and mostly two passes over the basis. The slice's Sturm count says how many pairs to
 //! expect, so a run stops as soon as exactly that many Ritz pairs in the slice have converged.
 //!
 //! When the basis is full, pairs converged far below the tolerance are locked (kept out of the
@@ -54,6 +55,15 @@ pub(crate) struct SliceSpec {
     /// Where to factorise K − σM, inside the slice.
     pub shift: f64,
     pub expected: usize,
+}
+
+/// The lowest eigenvalue a slice starting at `lower` can hold. The searched range starts below
+/// zero (σ₀ < 0, where the Sturm count must be 0) only so that rigid-body modes, at round-off
+/// around zero, are inside it; K is positive semi-definite, so nothing lies further down. Placing
+/// the lowest slice's shift and judging its edge from σ₀ instead would put σ far below the wanted
+/// eigenvalues when that slice is narrow (seen with 32 modes below 82 Hz: none converged).
+pub(crate) fn lowest_eigenvalue_bound(lower: f64) -> f64 {
+    lower.max(0.0)
 }
 
 /// Knobs of the Lanczos runs (a subset of `LanczosOptions`).
@@ -243,7 +253,7 @@ impl SliceSolver<'_, '_> {
             Basis { q: Mat::zeros(n, cap), mq: Mat::zeros(n, cap), t: Mat::zeros(cap, cap), dim: b, block: 0 };
         let none = basis.q.as_ref().subcols(0, 0);
         let start = Mat::from_fn(n, b, |_, _| self.rng.uniform() - 0.5);
-        let (start, m_start, _) = self.orthonormalize(start, none, none, None, true)?;
+        let (start, m_start, _) = self.orthonormalize(start, none, none, 0, None, true)?;
         basis.q.as_mut().subcols_mut(0, b).copy_from(start.as_ref());
         basis.mq.as_mut().subcols_mut(0, b).copy_from(m_start.as_ref());
 
@@ -265,7 +275,9 @@ impl SliceSolver<'_, '_> {
             let clock = Instant::now();
             let mut coefficients = Mat::zeros(dim, b);
             let (q, mq) = (basis.q.as_ref().subcols(0, dim), basis.mq.as_ref().subcols(0, dim));
-            let (w_next, mw_next, r) = self.orthonormalize(w, q, mq, Some(&mut coefficients), can_extend)?;
+            // The block three-term recurrence couples W to its own block and the one before.
+            let local = block.saturating_sub(b);
+            let (w_next, mw_next, r) = self.orthonormalize(w, q, mq, local, Some(&mut coefficients), can_extend)?;
             // Column block of T from the projections, symmetrised within the diagonal block.
             for j in 0..b {
                 for i in 0..dim {
@@ -345,7 +357,7 @@ impl SliceSolver<'_, '_> {
     /// The smallest |θ| of an eigenvalue in the slice (at its farther edge from σ).
     fn theta_edge(&self) -> f64 {
         let sigma = self.factor.shift;
-        1.0 / (self.slice.upper - sigma).max(sigma - self.slice.lower)
+        1.0 / (self.slice.upper - sigma).max(sigma - lowest_eigenvalue_bound(self.slice.lower))
     }
 
     /// Eigen-decomposition of T and the residual norms ‖R sᵢ(newest block)‖ of the Ritz pairs.
@@ -464,30 +476,56 @@ impl SliceSolver<'_, '_> {
     }
 
     /// M-orthonormalises the block `w` against the locked vectors and the basis `q` (with
-    /// `mq` = M q), by classical Gram–Schmidt twice, then within itself (eigen-decomposition of its
-    /// Gram matrix). Returns (Q_new, M Q_new, R) with w ≈ q C + Q_new R; C is added to
-    /// `coefficients`. Directions already in the basis get a zero row in R; when `extend` is set
-    /// they are replaced by random directions, so that the block keeps its width.
+    /// `mq` = M q), then within itself (eigen-decomposition of its Gram matrix). Returns
+    /// (Q_new, M Q_new, R) with w ≈ q C + Q_new R; C is added to `coefficients`. Directions
+    /// already in the basis get a zero row in R; when `extend` is set they are replaced by random
+    /// directions, so that the block keeps its width.
+    ///
+    /// The basis columns from `local` on (the newest blocks, which hold most of w in the block
+    /// three-term recurrence) are projected out first. Classical Gram–Schmidt over the locked
+    /// vectors and the whole basis then runs once, and a second time only if it removed more of
+    /// some column than it left: a pass that keeps at least 1/√2 of a column's norm leaves it
+    /// orthogonal to working precision ("twice is enough", Kahan–Parlett), so the second pass over
+    /// the basis — the costliest part of a step — is mostly skipped.
     fn orthonormalize(
         &mut self,
         mut w: Mat<f64>,
         q: MatRef<'_, f64>,
         mq: MatRef<'_, f64>,
+        local: usize,
         mut coefficients: Option<&mut Mat<f64>>,
         extend: bool,
     ) -> Result<NewBlock, EigenError> {
         let bw = w.ncols();
         let mut r_total = Mat::<f64>::identity(bw, bw);
+        let mut local = local.min(q.ncols());
         for _ in 0..3 {
+            // Squared M-norm removed from each column, by all passes.
             let mut removed = vec![0.0; bw];
-            for _ in 0..2 {
-                self.project_out(&mut w, self.locked.x.as_ref(), self.locked.mx.as_ref(), &mut removed, None);
-                self.project_out(&mut w, q, mq, &mut removed, coefficients.as_deref_mut());
+            if local < q.ncols() {
+                let width = q.ncols() - local;
+                let mut local_coefficients = Mat::zeros(width, bw);
+                self.project_out(&mut w, q.subcols(local, width), mq.subcols(local, width), &mut removed, Some(&mut local_coefficients));
+                if let Some(total) = coefficients.as_deref_mut() {
+                    add_to(total.as_mut().subrows_mut(local, width), local_coefficients.as_ref());
+                }
+            }
+            let (mut mw, mut gram) = (Mat::zeros(w.nrows(), bw), Mat::zeros(bw, bw));
+            for pass in 0..2 {
+                let mut removed_now = vec![0.0; bw];
+                self.project_out(&mut w, self.locked.x.as_ref(), self.locked.mx.as_ref(), &mut removed_now, None);
+                self.project_out(&mut w, q, mq, &mut removed_now, coefficients.as_deref_mut());
+                self.pencil.mul_m(w.as_ref(), mw.as_mut());
+                gram = mul_tn(w.as_ref(), mw.as_ref(), self.par);
+                removed.iter_mut().zip(&removed_now).for_each(|(total, now)| *total += now);
+                // What is left against what this pass removed (Pythagoras: together, the M-norm² before it).
+                let kept_enough = (0..bw).all(|i| gram[(i, i)] >= removed_now[i]);
+                if kept_enough || pass == 1 {
+                    break;
+                }
             }
             coefficients = None;
-            let mut mw = Mat::zeros(w.nrows(), bw);
-            self.pencil.mul_m(w.as_ref(), mw.as_mut());
-            let gram = mul_tn(w.as_ref(), mw.as_ref(), self.par);
+            local = q.ncols();
             // Each column's M-norm² before the projections (Pythagoras).
             let reference = (0..bw).map(|i| removed[i] + gram[(i, i)]).fold(0.0, f64::max);
             let (lam, v) = symmetric_eigen(gram.as_ref())?;

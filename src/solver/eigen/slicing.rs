@@ -22,7 +22,7 @@ use faer::sparse::SparseColMat;
 use faer::{Mat, MatRef, Par};
 
 pub use super::lanczos::SliceReport;
-use super::lanczos::{solve_slice, LanczosParams, SliceSolution, SliceSpec};
+use super::lanczos::{lowest_eigenvalue_bound, solve_slice, LanczosParams, SliceSolution, SliceSpec};
 use super::ldlt::ShiftInverter;
 use super::pencil::Pencil;
 use super::EigenError;
@@ -297,7 +297,8 @@ fn partition(
             // Nothing lies below the lowest slice; above the top one, assume its own density.
             let below = if i == 0 { 0.0 } else { density(&ranges[i - 1]) };
             let above = ranges.get(i + 1).map_or(density(&ranges[i]), density);
-            SliceSpec { lower, upper, shift: balanced_shift(lower, upper, below, above), expected: count_upper - count_lower }
+            let shift = balanced_shift(lowest_eigenvalue_bound(lower), upper, below, above);
+            SliceSpec { lower, upper, shift, expected: count_upper - count_lower }
         })
         .collect();
     Ok(slices)
@@ -594,6 +595,36 @@ mod tests {
             let overlap: f64 = modes.vectors.col(j).transpose() * m_phi.col(j);
             assert!((overlap.abs() - 1.0).abs() < 1e-8, "vector {j}: overlap {overlap}");
         }
+    }
+
+    /// Thin slices on the fixed chain (closed form as above), whose count grows like √λ at the
+    /// bottom: the lowest slice ends far below |σ₀| = 0.01 λ_max, and its shift must still sit
+    /// among its eigenvalues, not between σ₀ and them (there, none of its 39 modes converged).
+    #[test]
+    fn thin_lowest_slice_matches_closed_form() {
+        let problem = chain(4000, ChainEnds::Fixed);
+        let cutoff = problem.cutoff_keeping(1000);
+        let options = LanczosOptions { modes_per_slice: 40, ..Default::default() };
+        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options).unwrap();
+        // Thin enough that a shift placed from σ₀ (70% of the way up) would lie below zero.
+        assert!(report.slices[0].upper < 0.4 * LOWER_MARGIN * cutoff, "lowest slice ends at {:e}", report.slices[0].upper);
+        assert_eq!(modes.eigenvalues.len(), 1000);
+        assert!(worst_relative_error(&problem, &modes) < 1e-9);
+        assert!(orthonormality_error(&problem.m, &modes.vectors) < 1e-10);
+    }
+
+    /// A slice that cannot converge (a tolerance below rounding, no restart allowed) ends in a
+    /// one-line `MissingModes` error naming the slice, never a panic or a partial result.
+    #[test]
+    fn unconverged_slice_is_a_one_line_error() {
+        let problem = chain(400, ChainEnds::Fixed);
+        let cutoff = problem.cutoff_keeping(40);
+        let options = LanczosOptions { tolerance: 1e-300, max_restarts: 0, ..Default::default() };
+        let error = modes_below(&problem.k, &problem.m, cutoff, &options).unwrap_err();
+        let message = error.to_string();
+        println!("{message}");
+        assert!(matches!(error, EigenError::MissingModes { expected: 40, found: 0, .. }), "{message}");
+        assert!(!message.contains('\n'));
     }
 
     #[test]
