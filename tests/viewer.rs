@@ -27,6 +27,7 @@ fn options() -> ViewerOptions {
         band: (20.0, 1200.0),
         zeta: -0.001,
         presentation: false,
+        teaching: false,
         benchmark: None,
     }
 }
@@ -85,6 +86,21 @@ fn mu_slider_resolves_row_selection_changes_the_mode_and_a_failed_solve_keeps_th
     assert!(error.contains("cutoff"), "{error}");
     assert!(h.query_by_label_contains("solve failed").is_some(), "the error is on screen");
     assert_eq!(h.state().table(), second, "the last good table stays");
+}
+
+/// The teaching preset: one click hides the side panels and shows the
+/// 2-DOF model with its own μ slider, which re-solves the full model too.
+#[test]
+fn teaching_preset_shows_the_two_dof_model_and_its_slider_moves_the_full_model() {
+    let mut h = harness();
+    step_until(&mut h, "the first solution", |app| app.solved_mu().is_some() && !app.busy());
+    assert!(h.query_by_role_and_label(Role::Slider, "friction μ (both models)").is_none());
+    h.get_by_label("Teaching preset").click();
+    h.run_steps(2);
+    assert!(h.query_by_role_and_label(Role::Slider, "friction μ").is_none(), "presentation mode hides the parameters");
+    assert!(h.query_all_by_label_contains("μ_c = 0.456").next().is_some(), "the 2-DOF threshold is shown");
+    h.get_by_role_and_label(Role::Slider, "friction μ (both models)").set_value_accesskit(0.3);
+    step_until(&mut h, "the re-solve at μ = 0.3", |app| app.solved_mu() == Some(0.3) && !app.busy());
 }
 
 fn railmodes() -> Command {

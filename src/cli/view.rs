@@ -23,6 +23,10 @@ pub struct ViewArgs {
     /// Start in presentation mode (large fonts, panels hidden).
     #[arg(long)]
     pub presentation: bool,
+    /// Start in the teaching preset: presentation mode with the
+    /// two-degree-of-freedom friction model below the full model.
+    #[arg(long)]
+    pub teaching: bool,
     /// Automation and measurement: after the first solution, change μ, draw
     /// some frames, save a screenshot to FILE, print the frame rate and the
     /// re-solve latency, and close.
@@ -56,6 +60,7 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
             band,
             zeta: args.zeta,
             presentation: args.presentation,
+            teaching: args.teaching,
             benchmark: args.benchmark.clone().map(|screenshot| Benchmark { screenshot, frames: args.benchmark_frames }),
         })
     }

@@ -3,8 +3,8 @@
 //! with each mode's share of kinetic energy in the high rail, the low rail and
 //! the wheelset.
 
-use faer::sparse::SparseColMat;
-use faer::Mat;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{ColRef, Mat};
 use rayon::prelude::*;
 
 use super::constraints::{ConstraintError, DofReduction};
@@ -34,6 +34,29 @@ impl TiedSystem {
             damping_groups: model.matrices.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
             reduction,
         })
+    }
+
+    /// The mass matrix entries of one rail on the reduced DOFs. The mass
+    /// matrix has no entries between parts (each element belongs to one
+    /// part), and every rail DOF is either fixed or kept as it is by the tie
+    /// reduction (the eliminated DOFs are the wheelset's), so the rail's
+    /// kinetic energy is qᵀ M_rail q on the reduced vector q.
+    pub fn rail_mass(&self, model: &Model, rail: Part) -> SparseColMat<usize, f64> {
+        let parts = model.dof_parts();
+        let m = &model.matrices.mass;
+        let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+        let reduced = |d: usize| self.reduction.identity_index(d);
+        let mut entries = Vec::new();
+        for c in (0..model.ndof).filter(|&c| parts[c] == rail) {
+            let Some(rc) = reduced(c) else { continue };
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                if let Some(rr) = reduced(row_idx[p]) {
+                    entries.push(Triplet::new(rr, rc, val[p]));
+                }
+            }
+        }
+        let n = self.reduction.reduced_len();
+        SparseColMat::try_new_from_triplets(n, n, &entries).expect("reduced indices are below the reduced size")
     }
 }
 
@@ -71,38 +94,22 @@ impl NormalModeAnalysis {
 }
 
 /// Share of kinetic energy uᵀ M_p u per part p for u = T φ with
-/// φᵀ (Tᵀ M T) φ = 1. The mass matrix has no entries between parts (each
-/// element belongs to one part), and every rail DOF is either fixed or kept as
-/// it is by T, so each rail's share is read off the reduced vector through
-/// the rail's own (small, banded) mass block; the wheelset has the rest.
+/// φᵀ (Tᵀ M T) φ = 1: each rail's share through its own (small, banded)
+/// mass block (`TiedSystem::rail_mass`); the wheelset has the rest.
 fn energy_shares(model: &Model, tied: &TiedSystem, vectors: &Mat<f64>) -> Vec<[f64; 3]> {
-    let parts = model.dof_parts();
-    let m = &model.matrices.mass;
-    let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-    // Rail mass entries (i, j, value) on reduced indices, with their part.
-    let reduced_index = |d: usize| tied.reduction.identity_index(d);
-    let mut entries: Vec<(usize, usize, f64, usize)> = Vec::new();
-    for c in 0..model.ndof {
-        if parts[c] == Part::Wheelset {
-            continue;
-        }
-        let Some(rc) = reduced_index(c) else { continue };
-        for p in col_ptr[c]..col_ptr[c + 1] {
-            if let Some(rr) = reduced_index(row_idx[p]) {
-                entries.push((rr, rc, val[p], parts[c].index()));
-            }
-        }
-    }
+    let blocks = [Part::HighRail, Part::LowRail].map(|rail| tied.rail_mass(model, rail));
     (0..vectors.ncols())
         .into_par_iter()
         .map(|j| {
             let phi = vectors.col(j);
-            let mut shares = [0.0; 3];
-            for &(r, c, v, part) in &entries {
-                shares[part] += phi[r] * v * phi[c];
-            }
-            shares[Part::Wheelset.index()] = (1.0 - shares[0] - shares[1]).max(0.0);
-            shares
+            let [high, low] = blocks.each_ref().map(|b| quadratic_form(b, phi));
+            [high, low, (1.0 - high - low).max(0.0)]
         })
         .collect()
+}
+
+/// xᵀ P x for a sparse P, without forming P x.
+fn quadratic_form(p: &SparseColMat<usize, f64>, x: ColRef<'_, f64>) -> f64 {
+    let (col_ptr, row_idx, val) = (p.symbolic().col_ptr(), p.symbolic().row_idx(), p.val());
+    (0..p.ncols()).map(|c| x[c] * (col_ptr[c]..col_ptr[c + 1]).map(|k| val[k] * x[row_idx[k]]).sum::<f64>()).sum()
 }

@@ -5,7 +5,6 @@
 //! energy sits; for chosen modes the complex shape on the model and the
 //! normal contact force fluctuation.
 
-use faer::sparse::{SparseColMat, Triplet};
 use faer::{c64, Col, Mat};
 use serde::Serialize;
 
@@ -137,7 +136,7 @@ impl Stability {
             basis.eigenvalues.extend(&extra.eigenvalues);
             basis.vectors = faer::concat![[basis.vectors, extra.vectors]];
         }
-        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| modal_matrix(&rail_mass_block(model, tied, rail), &basis.vectors));
+        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| modal_matrix(&tied.rail_mass(model, rail), &basis.vectors));
         Ok(Stability {
             modal: ModalFriction::new(reduced, &tied.damping_groups, &basis),
             basis,
@@ -293,29 +292,6 @@ fn within(e: &ComplexEigenvalue, band: (f64, f64)) -> bool {
 pub fn mac(a: &Col<c64>, b: &Col<c64>) -> f64 {
     let ab: c64 = (0..a.nrows()).map(|i| a[i].conj() * b[i]).sum();
     ab.norm_sqr() / (a.norm_l2().powi(2) * b.norm_l2().powi(2))
-}
-
-/// The mass matrix entries of one rail on the tied (reduced) DOFs. The mass
-/// matrix has no entries between parts, and every rail DOF is either fixed
-/// or kept as it is by the tie reduction (the eliminated DOFs are the
-/// wheelset's), so the rail's kinetic energy is qᵀ M_rail q on the reduced
-/// vector q.
-fn rail_mass_block(model: &Model, tied: &TiedSystem, rail: Part) -> SparseColMat<usize, f64> {
-    let parts = model.dof_parts();
-    let m = &model.matrices.mass;
-    let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-    let reduced = |d: usize| tied.reduction.identity_index(d);
-    let mut entries = Vec::new();
-    for c in (0..model.ndof).filter(|&c| parts[c] == rail) {
-        let Some(rc) = reduced(c) else { continue };
-        for p in col_ptr[c]..col_ptr[c + 1] {
-            if let Some(rr) = reduced(row_idx[p]) {
-                entries.push(Triplet::new(rr, rc, val[p]));
-            }
-        }
-    }
-    let n = tied.reduction.reduced_len();
-    SparseColMat::try_new_from_triplets(n, n, &entries).expect("reduced indices are below the reduced size")
 }
 
 /// The translation component of largest modulus (solid DOFs and the first

@@ -15,6 +15,7 @@ use crate::solver::scenario::Scenario;
 use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
 
 use super::live::{LiveSolution, ShapeBackend, ShapeRequest, SolveBackend, SolveRequest, SweepBackend, SweepPoint, SweepRequest};
+use super::file_dialog::{FileDialogs, Pick};
 use super::solver_thread::{LatestReply, SolverThread};
 use super::view3d::{Display, ModeView, GROWTH_CYCLES};
 
@@ -27,6 +28,9 @@ pub struct ViewerOptions {
     pub zeta: f64,
     /// Start in presentation mode.
     pub presentation: bool,
+    /// Start in the teaching preset (presentation mode with the
+    /// two-degree-of-freedom model beside the full one).
+    pub teaching: bool,
     /// Automation: once the first solution is shown, change μ by this much,
     /// wait for the re-solve, draw `frames` frames, save a screenshot here
     /// and close, printing frame rate and re-solve latency.
@@ -93,6 +97,7 @@ pub struct ViewerApp {
     frame_times: Vec<f64>,
     scenario_files: Vec<PathBuf>,
     open_path: String,
+    dialogs: FileDialogs,
     benchmark: Option<BenchmarkStep>,
     screenshot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
 }
@@ -113,17 +118,15 @@ impl ViewerApp {
             },
             None => (None, Some("the viewer needs the wgpu renderer".into())),
         };
-        let wake = |ctx: &egui::Context| {
-            let ctx = ctx.clone();
-            move || ctx.request_repaint()
-        };
+        let solves = SolverThread::spawn(SolveBackend::default(), wake(ctx));
+        let sweeps = SolverThread::spawn(SweepBackend { yield_to: solves.busy() }, wake(ctx));
         let mut app = ViewerApp {
             band: options.band,
             edit: loaded.clone(),
             loaded,
-            solves: SolverThread::spawn(SolveBackend::default(), wake(ctx)),
+            solves,
             shapes: SolverThread::spawn(ShapeBackend, wake(ctx)),
-            sweeps: SolverThread::spawn(SweepBackend, wake(ctx)),
+            sweeps,
             solution: LatestReply::default(),
             asked: Vec::new(),
             latency: None,
@@ -138,18 +141,22 @@ impl ViewerApp {
             display: Display::default(),
             view,
             view_error,
-            presentation: options.presentation,
-            teaching: false,
+            presentation: options.presentation || options.teaching,
+            teaching: options.teaching,
             note: None,
             export_dir: "railmodes-export".into(),
             last_frame: None,
             frame_times: Vec::new(),
             scenario_files: scenario_files(Path::new("assets")),
             open_path: options.scenario_path.clone(),
+            dialogs: FileDialogs::default(),
             benchmark: options.benchmark.as_ref().map(|_| BenchmarkStep::WaitFirst),
             screenshot: Arc::new(Mutex::new(None)),
             options,
         };
+        if app.options.teaching {
+            app.teaching_preset();
+        }
         app.resolve();
         Ok(app)
     }
@@ -409,6 +416,10 @@ impl ViewerApp {
                 let path = self.open_path.clone();
                 self.open(&path);
             }
+            if ui.add_enabled(!self.dialogs.is_open(), egui::Button::new("Browse…")).clicked() {
+                let start = Path::new(&self.open_path).parent().filter(|p| p.is_dir()).unwrap_or(Path::new("."));
+                self.dialogs.open(Pick::Scenario, start, wake(ui.ctx()));
+            }
             if ui.button("Reset to scenario").clicked() {
                 self.edit = self.loaded.clone();
                 self.band = self.options.band;
@@ -417,9 +428,15 @@ impl ViewerApp {
             ui.separator();
             ui.toggle_value(&mut self.presentation, "Presentation (F11)");
             ui.toggle_value(&mut self.teaching, "Teaching: 2-DOF model");
+            if ui.button("Teaching preset").on_hover_text("presentation mode, the 2-DOF model below the full one").clicked() {
+                self.teaching_preset();
+            }
             ui.separator();
             ui.label("Export to");
             ui.add(egui::TextEdit::singleline(&mut self.export_dir).desired_width(120.0));
+            if ui.add_enabled(!self.dialogs.is_open(), egui::Button::new("…")).on_hover_text("choose the folder").clicked() {
+                self.dialogs.open(Pick::ExportFolder, Path::new("."), wake(ui.ctx()));
+            }
             if ui.button("PNG view").clicked() {
                 self.note = Some(self.export_png());
             }
@@ -430,6 +447,32 @@ impl ViewerApp {
                 self.note = Some(self.export_csv());
             }
         });
+    }
+
+    /// For a classroom: presentation mode, the most unstable mode on the
+    /// whole wheelset, and the two-degree-of-freedom model beside it.
+    fn teaching_preset(&mut self) {
+        self.presentation = true;
+        self.teaching = true;
+        self.display.playing = true;
+        if let Some(view) = &mut self.view {
+            view.preset(ViewPreset::Wheelset);
+        }
+        if self.current().is_some_and(|s| !s.solution.eigenvalues.is_empty()) {
+            self.select(0);
+        }
+    }
+
+    /// Takes the answer of a file dialog once the user has given it.
+    fn take_dialog_answer(&mut self) {
+        match self.dialogs.answer() {
+            Some((Pick::Scenario, Some(path))) => self.open(&path.display().to_string()),
+            Some((Pick::ExportFolder, Some(path))) => self.export_dir = path.display().to_string(),
+            Some((_, None)) => {
+                self.note = Some("no file chosen (the dialog needs xdg-desktop-portal or zenity; a path can be typed)".into())
+            }
+            None => {}
+        }
     }
 
     /// Loads a scenario file; a bad file is an error in the status bar and
@@ -628,6 +671,21 @@ impl ViewerApp {
         }
     }
 
+    /// The 2-DOF model beside the full model's most negative ζ from the μ
+    /// sweep; the panel's μ slider drives the full model too.
+    fn teaching_panel(&mut self, ui: &mut egui::Ui) {
+        let full: Vec<[f64; 2]> = self
+            .sweep
+            .iter()
+            .flatten()
+            .filter_map(|p| p.eigenvalues.iter().map(|e| e.damping_ratio).min_by(f64::total_cmp).map(|z| [p.mu, z]))
+            .collect();
+        let editable = !self.edit.friction.velocity.enabled;
+        if super::teaching::ui(ui, &mut self.edit.friction.mu, editable, &full, self.options.zeta) {
+            self.resolve();
+        }
+    }
+
     fn plots(&mut self, ui: &mut egui::Ui) {
         let Some(sol) = self.current() else { return };
         let eigenvalues = sol.solution.eigenvalues.clone();
@@ -762,7 +820,7 @@ impl ViewerApp {
         if self.presentation {
             if let Some(mode) = &self.shape {
                 ui.heading(format!(
-                    "{:.1} Hz   ζ = {:+.4}   λ = {:.1} mm   μ = {:.2}    (space: play, ↑↓: mode, ←→: phase, +/−: amplitude, Esc: exit)",
+                    "{:.1} Hz   ζ = {:+.4}   λ = {:.1} mm   μ = {:.2}    (space: play, up/down: mode, left/right: phase, +/-: amplitude, Esc: exit)",
                     mode.eigenvalue.frequency_hz,
                     mode.eigenvalue.damping_ratio,
                     mode.eigenvalue.wavelength * 1e3,
@@ -840,6 +898,7 @@ impl ViewerApp {
     pub fn frame(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.take_replies();
+        self.take_dialog_answer();
         self.keyboard(&ctx);
         self.animate(&ctx);
         if !self.solves.progress().running.is_none() || !self.asked.is_empty() {
@@ -858,17 +917,21 @@ impl ViewerApp {
             egui::Panel::right("modes").resizable(true).default_size(330.0).show(ui, |ui| self.mode_table(ui));
         }
         if self.teaching {
-            let mut open = true;
-            egui::Window::new("Teaching: the two-degree-of-freedom friction model").open(&mut open).show(&ctx, |ui| {
-                super::teaching::ui(ui, self.edit.friction.mu);
-            });
-            self.teaching = open;
+            // Beside the 3D view, so that both stay tall enough to read from the back of a room.
+            let width = 0.42 * ui.available_width();
+            egui::Panel::right("teaching").exact_size(width).show(ui, |ui| self.teaching_panel(ui));
         }
         egui::CentralPanel::default().show(ui, |ui| self.central(ui));
         if self.benchmark.is_some() {
             self.run_benchmark(&ctx);
         }
     }
+}
+
+/// Repaints the window from another thread (a solver reply, a dialog answer).
+fn wake(ctx: &egui::Context) -> impl Fn() + Send + 'static {
+    let ctx = ctx.clone();
+    move || ctx.request_repaint()
 }
 
 fn median(values: &[f64]) -> Option<f64> {

@@ -10,7 +10,7 @@ use crate::solver::scenario::Scenario;
 use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
 use crate::solver::timings::Timings;
 
-use super::solver_thread::{Backend, Job};
+use super::solver_thread::{Backend, Busy, Job};
 
 /// A scenario's analysis (normal modes and modal friction) with its drawable
 /// geometry: everything a friction or damping change keeps.
@@ -134,7 +134,14 @@ pub struct SweepPoint {
     pub eigenvalues: Vec<ComplexEigenvalue>,
 }
 
-pub struct SweepBackend;
+/// Runs the μ steps while the solve thread is idle: on a 2-core machine a
+/// sweep running beside a re-solve would double the time to the new table.
+pub struct SweepBackend {
+    pub yield_to: Busy,
+}
+
+/// How often a paused sweep looks whether it may go on.
+const PAUSE_POLL: std::time::Duration = std::time::Duration::from_millis(20);
 
 impl Backend for SweepBackend {
     type Request = SweepRequest;
@@ -144,6 +151,10 @@ impl Backend for SweepBackend {
     fn run(&mut self, r: &SweepRequest, job: &Job) -> Result<Vec<SweepPoint>, String> {
         let mut points = Vec::with_capacity(r.mus.len());
         for (k, &mu) in r.mus.iter().enumerate() {
+            while self.yield_to.get() && !job.superseded() {
+                job.set_stage("μ sweep paused while solving");
+                std::thread::sleep(PAUSE_POLL);
+            }
             if job.superseded() {
                 return Err("superseded".into());
             }

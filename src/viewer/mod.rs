@@ -9,6 +9,7 @@
 pub mod app;
 pub mod live;
 pub mod solver_thread;
+mod file_dialog;
 mod teaching;
 pub mod view3d;
 

@@ -8,7 +8,9 @@
 //! - every reply carries the id of the request it answers, and a
 //!   [`LatestReply`] slot accepts a reply only if it is newer than the one it
 //!   holds, so a stale result never replaces a newer one;
-//! - a job that fails or panics is a reply with an error; the thread lives on.
+//! - a job that fails or panics is a reply with an error; the thread lives on;
+//! - [`Busy`] tells another thread whether this one has work in hand, so a
+//!   background job can give way to an urgent one on a machine with few cores.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -63,6 +65,8 @@ pub struct Progress {
 
 struct Shared {
     latest: Arc<AtomicU64>,
+    /// Id of the newest request answered.
+    answered: Arc<AtomicU64>,
     stage: Arc<Mutex<String>>,
     running: Mutex<Option<(u64, Instant)>>,
 }
@@ -83,6 +87,7 @@ impl<B: Backend> SolverThread<B> {
         let (reply_tx, reply_rx) = channel();
         let shared = Arc::new(Shared {
             latest: Arc::new(AtomicU64::new(0)),
+            answered: Arc::new(AtomicU64::new(0)),
             stage: Arc::new(Mutex::new(String::new())),
             running: Mutex::new(None),
         });
@@ -98,6 +103,7 @@ impl<B: Backend> SolverThread<B> {
                         .unwrap_or_else(|panic| Err(format!("the solver failed: {}", panic_message(&*panic))));
                     *worker.running.lock().expect("solver state") = None;
                     job.set_stage("");
+                    worker.answered.store(id, Ordering::SeqCst);
                     if reply_tx.send(Reply { id, outcome, elapsed: started.elapsed() }).is_err() {
                         return;
                     }
@@ -129,6 +135,11 @@ impl<B: Backend> SolverThread<B> {
         self.next_id
     }
 
+    /// A handle that reads whether this thread has a request queued or running.
+    pub fn busy(&self) -> Busy {
+        Busy { latest: Arc::clone(&self.shared.latest), answered: Arc::clone(&self.shared.answered) }
+    }
+
     pub fn progress(&self) -> Progress {
         let running = self.shared.running.lock().ok().and_then(|r| r.map(|(id, t)| (id, t.elapsed())));
         let stage = self.shared.stage.lock().map(|s| s.clone()).unwrap_or_default();
@@ -145,6 +156,20 @@ impl<B: Backend> Drop for SolverThread<B> {
         if let Some(handle) = self.handle.take() {
             let _ = handle.join();
         }
+    }
+}
+
+/// Whether a solver thread has work in hand: a request submitted and not yet
+/// answered (queued or running).
+#[derive(Clone)]
+pub struct Busy {
+    latest: Arc<AtomicU64>,
+    answered: Arc<AtomicU64>,
+}
+
+impl Busy {
+    pub fn get(&self) -> bool {
+        self.latest.load(Ordering::SeqCst) > self.answered.load(Ordering::SeqCst)
     }
 }
 
@@ -268,6 +293,25 @@ mod tests {
         assert_eq!(replies.iter().map(|r| r.id).collect::<Vec<_>>(), vec![first, thread.latest_id()]);
         assert_eq!(replies[0].outcome, Err("5 superseded".to_string()));
         assert_eq!(replies[1].outcome, Ok(80));
+    }
+
+    #[test]
+    fn busy_from_submit_until_the_newest_request_is_answered() {
+        let (mut thread, go, _solved) = gated();
+        let busy = thread.busy();
+        assert!(!busy.get());
+        thread.submit(5);
+        assert!(busy.get(), "queued, not yet running");
+        while thread.progress().running.is_none() {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        thread.submit(6);
+        go.send(()).unwrap();
+        wait_replies(&thread, 1);
+        assert!(busy.get(), "5 answered, 6 still to solve");
+        go.send(()).unwrap();
+        wait_replies(&thread, 1);
+        assert!(!busy.get());
     }
 
     #[test]

@@ -1,17 +1,32 @@
 //! The teaching preset: the two-degree-of-freedom friction model of
 //! [`crate::solver::two_dof`], its two frequencies merging into a pair of
 //! modes, one growing and one decaying, as μ passes μ_c, next to the full
-//! model's current μ.
+//! model's most negative ζ against μ, stacked beside the 3D view.
 
 use eframe::egui;
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{Corner, HLine, Legend, Line, Plot, PlotPoints, VLine};
 
 use crate::solver::two_dof::TwoDofModel;
 
-/// Draws f and Re λ of the model against μ, with μ_c and the viewer's μ.
-pub fn ui(ui: &mut egui::Ui, mu: f64) {
+const VIEWER_MU: egui::Color32 = egui::Color32::from_rgb(230, 120, 0);
+
+/// Draws f and Re λ of the 2-DOF model against μ, with μ_c, and the full
+/// model's most negative ζ at each μ of `full_model` ([μ, ζ] points, the
+/// viewer's μ sweep). A slider edits `mu` when `editable` (the friction–
+/// velocity law off); returns whether it changed.
+pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2]], zeta: f64) -> bool {
     let model = TwoDofModel::CLASSROOM;
     let mu_c = model.flutter_threshold();
+    let changed = ui
+        .horizontal(|ui| {
+            let label = ui.label("friction μ (both models)");
+            ui.add_enabled(editable, egui::Slider::new(mu, 0.0..=1.0))
+                .labelled_by(label.id)
+                .on_disabled_hover_text("the friction–velocity law sets μ")
+                .changed()
+        })
+        .inner;
+    let mu = *mu;
     let top = (2.0 * mu_c).max(mu * 1.2).min(2.0);
     let steps = 400;
     let mus: Vec<f64> = (0..=steps).map(|k| top * k as f64 / steps as f64).collect();
@@ -24,30 +39,55 @@ pub fn ui(ui: &mut egui::Ui, mu: f64) {
     let curve = |k: usize, part: fn(faer::c64) -> f64| -> PlotPoints {
         mus.iter().filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)])).collect()
     };
+    let full_onset = full_model.iter().find(|p| p[1] < zeta).map(|p| p[0]);
     ui.label(format!(
         "Wheel (m_w = {} kg) tied to a rail (m_r = {} kg) through the normal contact; friction μN acts along the track. \
          Below μ_c = {mu_c:.3} the two modes are neutral; at μ_c their frequencies merge and one mode grows (Re λ > 0): \
-         friction-induced self-excited vibration, the mechanism the full model finds at the wheel–rail contacts.",
-        model.mw, model.mr
+         friction-induced self-excited vibration. The full model (bottom plot) {}.",
+        model.mw,
+        model.mr,
+        match (full_model.is_empty(), full_onset) {
+            (true, _) => "is still being swept over μ".to_string(),
+            (false, Some(m)) => format!("has its first mode with ζ < {zeta} at μ = {m:.2} in the sweep"),
+            (false, None) => format!("has no mode with ζ < {zeta} over the sweep"),
+        }
     ));
-    ui.columns(2, |cols| {
-        Plot::new("two-dof frequency").height(220.0).x_axis_label("μ").y_axis_label("f [Hz]").legend(Legend::default()).show(
-            &mut cols[0],
-            |p| {
-                p.line(Line::new("mode 1", curve(0, |l| l.im / std::f64::consts::TAU)));
-                p.line(Line::new("mode 2", curve(1, |l| l.im / std::f64::consts::TAU)));
-                p.vline(VLine::new(format!("μ_c = {mu_c:.3}"), mu_c));
-                p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(egui::Color32::from_rgb(230, 120, 0)));
-            },
-        );
-        Plot::new("two-dof growth").height(220.0).x_axis_label("μ").y_axis_label("Re λ [1/s]").legend(Legend::default()).show(
-            &mut cols[1],
-            |p| {
-                p.line(Line::new("mode 1", curve(0, |l| l.re)));
-                p.line(Line::new("mode 2", curve(1, |l| l.re)));
-                p.vline(VLine::new(format!("μ_c = {mu_c:.3}"), mu_c));
-                p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(egui::Color32::from_rgb(230, 120, 0)));
-            },
-        );
-    });
+    let marks = |p: &mut egui_plot::PlotUi<'_>| {
+        p.vline(VLine::new(format!("2-DOF μ_c = {mu_c:.3}"), mu_c));
+        p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(VIEWER_MU));
+    };
+    // Three plots stacked in the side panel, sharing its height.
+    let height = ((ui.available_height() - 3.0 * ui.spacing().item_spacing.y) / 3.0).max(80.0);
+    let legend = |corner| Legend::default().position(corner).text_style(egui::TextStyle::Small);
+    Plot::new("two-dof frequency")
+        .height(height)
+        .x_axis_label("μ")
+        .y_axis_label("2-DOF f [Hz]")
+        .legend(legend(Corner::LeftBottom))
+        .show(ui, |p| {
+            p.line(Line::new("mode 1", curve(0, |l| l.im / std::f64::consts::TAU)));
+            p.line(Line::new("mode 2", curve(1, |l| l.im / std::f64::consts::TAU)));
+            marks(p);
+        });
+    Plot::new("two-dof growth")
+        .height(height)
+        .x_axis_label("μ")
+        .y_axis_label("2-DOF Re λ [1/s]")
+        .legend(legend(Corner::LeftTop))
+        .show(ui, |p| {
+            p.line(Line::new("mode 1", curve(0, |l| l.re)));
+            p.line(Line::new("mode 2", curve(1, |l| l.re)));
+            marks(p);
+        });
+    Plot::new("full model zeta")
+        .height(height)
+        .x_axis_label("μ")
+        .y_axis_label("full model min ζ")
+        .legend(legend(Corner::LeftBottom))
+        .show(ui, |p| {
+            p.line(Line::new("full model", PlotPoints::from(full_model.to_vec())).color(egui::Color32::from_rgb(70, 130, 220)));
+            p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
+            p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(VIEWER_MU));
+        });
+    changed
 }

@@ -53,6 +53,8 @@ pub struct ModeView {
     /// The structure whose geometry the scene holds.
     scene_of: Option<Arc<Structure>>,
     pub orbit: Option<OrbitCamera>,
+    /// The camera preset asked for last: the first scene starts in it.
+    preset: ViewPreset,
     /// σ/ω of the mode shown, for the growth display.
     growth_per_radian: f64,
     pub error: Option<String>,
@@ -79,6 +81,7 @@ impl ModeView {
             scene: None,
             scene_of: None,
             orbit: None,
+            preset: ViewPreset::Wheelset,
             growth_per_radian: 0.0,
             error: None,
             last_size: (0, 0),
@@ -96,7 +99,7 @@ impl ModeView {
             self.scene = Some(ModeScene::from_geometry(structure.geometry.clone()));
             self.scene_of = Some(Arc::clone(structure));
             if self.orbit.is_none() {
-                self.preset(ViewPreset::Wheelset);
+                self.preset(self.preset);
             }
         }
         let scene = self.scene.as_mut().expect("set above");
@@ -110,7 +113,10 @@ impl ModeView {
         self.error = result.err().map(|e| e.to_string());
     }
 
+    /// Moves the camera to `preset`, now or, before the first scene, when
+    /// it arrives.
     pub fn preset(&mut self, preset: ViewPreset) {
+        self.preset = preset;
         if let Some(scene) = &self.scene {
             self.orbit = Some(preset.orbit(scene.landmarks()));
         }
