@@ -14,7 +14,13 @@ const VIEWER_MU: egui::Color32 = egui::Color32::from_rgb(230, 120, 0);
 /// model's most negative ζ at each μ of `full_model` ([μ, ζ] points, the
 /// viewer's μ sweep). A slider edits `mu` when `editable` (the friction–
 /// velocity law off); returns whether it changed.
-pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2]], zeta: f64) -> bool {
+pub fn ui(
+    ui: &mut egui::Ui,
+    mu: &mut f64,
+    editable: bool,
+    full_model: &[[f64; 2]],
+    zeta: f64,
+) -> bool {
     let model = TwoDofModel::CLASSROOM;
     let mu_c = model.flutter_threshold();
     let changed = ui
@@ -32,12 +38,18 @@ pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2
     let mus: Vec<f64> = (0..=steps).map(|k| top * k as f64 / steps as f64).collect();
     // The two eigenvalues with Im λ > 0, ordered by frequency.
     let upper = |mu: f64| {
-        let mut l: Vec<_> = model.eigenvalues(mu).into_iter().filter(|l| l.im > 0.0).collect();
+        let mut l: Vec<_> = model
+            .eigenvalues(mu)
+            .into_iter()
+            .filter(|l| l.im > 0.0)
+            .collect();
         l.sort_by(|a, b| a.im.total_cmp(&b.im));
         l
     };
     let curve = |k: usize, part: fn(faer::c64) -> f64| -> PlotPoints {
-        mus.iter().filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)])).collect()
+        mus.iter()
+            .filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)]))
+            .collect()
     };
     let full_onset = full_model.iter().find(|p| p[1] < zeta).map(|p| p[0]);
     ui.label(format!(
@@ -58,36 +70,48 @@ pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2
     };
     // Three plots stacked in the side panel, sharing its height.
     let height = ((ui.available_height() - 3.0 * ui.spacing().item_spacing.y) / 3.0).max(80.0);
-    let legend = |corner| Legend::default().position(corner).text_style(egui::TextStyle::Small);
-    Plot::new("two-dof frequency")
-        .height(height)
-        .x_axis_label("μ")
-        .y_axis_label("2-DOF f [Hz]")
-        .legend(legend(Corner::LeftBottom))
-        .show(ui, |p| {
-            p.line(Line::new("mode 1", curve(0, |l| l.im / std::f64::consts::TAU)));
-            p.line(Line::new("mode 2", curve(1, |l| l.im / std::f64::consts::TAU)));
+    let plot = |id: &str, y_label: &str, corner| {
+        Plot::new(id)
+            .height(height)
+            .x_axis_label("μ")
+            .y_axis_label(y_label)
+            .legend(
+                Legend::default()
+                    .position(corner)
+                    .text_style(egui::TextStyle::Small),
+            )
+    };
+    let parts: [(&str, &str, Corner, fn(faer::c64) -> f64); 2] = [
+        (
+            "two-dof frequency",
+            "2-DOF f [Hz]",
+            Corner::LeftBottom,
+            |l| l.im / std::f64::consts::TAU,
+        ),
+        (
+            "two-dof growth",
+            "2-DOF Re λ [1/s]",
+            Corner::LeftTop,
+            |l| l.re,
+        ),
+    ];
+    for (id, y_label, corner, part) in parts {
+        plot(id, y_label, corner).show(ui, |p| {
+            for k in 0..2 {
+                p.line(Line::new(format!("mode {}", k + 1), curve(k, part)));
+            }
             marks(p);
         });
-    Plot::new("two-dof growth")
-        .height(height)
-        .x_axis_label("μ")
-        .y_axis_label("2-DOF Re λ [1/s]")
-        .legend(legend(Corner::LeftTop))
-        .show(ui, |p| {
-            p.line(Line::new("mode 1", curve(0, |l| l.re)));
-            p.line(Line::new("mode 2", curve(1, |l| l.re)));
-            marks(p);
-        });
-    Plot::new("full model zeta")
-        .height(height)
-        .x_axis_label("μ")
-        .y_axis_label("full model min ζ")
-        .legend(legend(Corner::LeftBottom))
-        .show(ui, |p| {
-            p.line(Line::new("full model", PlotPoints::from(full_model.to_vec())).color(egui::Color32::from_rgb(70, 130, 220)));
-            p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
-            p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(VIEWER_MU));
-        });
+    }
+    plot("full model zeta", "full model min ζ", Corner::LeftBottom).show(ui, |p| {
+        p.line(
+            Line::new("full model", PlotPoints::from(full_model.to_vec()))
+                .color(egui::Color32::from_rgb(70, 130, 220)),
+        );
+        p.hline(
+            HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)),
+        );
+        p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(VIEWER_MU));
+    });
     changed
 }
