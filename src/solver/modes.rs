@@ -81,8 +81,14 @@ pub enum ModesError {
 impl NormalModeAnalysis {
     pub fn run(model: &Model, tied: &TiedSystem, timings: &mut Timings) -> Result<Self, ModesError> {
         let options = LanczosOptions::default();
+        let observer = timings.observer();
+        let on_slice = |done: usize, slices: usize| {
+            if let Some(tell) = &observer {
+                tell(&format!("normal modes: {done} of {slices} spectrum slices"));
+            }
+        };
         let (modes, report) = timings.time("normal modes", || {
-            modes_below_with_report(&tied.stiffness, &tied.mass, model.scenario.cutoff_omega2(), &options)
+            modes_below_with_report(&tied.stiffness, &tied.mass, model.scenario.cutoff_omega2(), &options, &on_slice)
         })?;
         let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes.vectors));
         Ok(NormalModeAnalysis { modes, report, energy_shares })

@@ -1,19 +1,50 @@
-//! Wall time of each stage of an analysis, for `--timings`.
+//! Wall time of each stage of an analysis, for `--timings`, and an optional
+//! observer told of each stage as it starts, for a progress display.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-#[derive(Clone, Debug, Default)]
+/// Told the name of each stage as it starts, and of progress within a long
+/// one ("normal modes: 3 of 7 spectrum slices"); called from solver threads.
+pub type StageObserver = Arc<dyn Fn(&str) + Send + Sync>;
+
+#[derive(Clone, Default)]
 pub struct Timings {
     stages: Vec<(String, Duration)>,
+    observer: Option<StageObserver>,
+}
+
+impl std::fmt::Debug for Timings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Timings").field("stages", &self.stages).finish_non_exhaustive()
+    }
 }
 
 impl Timings {
+    /// Timings that also tell `observer` where the analysis is.
+    pub fn observed(observer: StageObserver) -> Timings {
+        Timings { stages: Vec::new(), observer: Some(observer) }
+    }
+
     /// Runs `f`, recording its wall time under `stage`.
     pub fn time<T>(&mut self, stage: &str, f: impl FnOnce() -> T) -> T {
+        self.tell(stage);
         let start = Instant::now();
         let out = f();
         self.stages.push((stage.to_string(), start.elapsed()));
         out
+    }
+
+    /// Passes a progress message to the observer, if any.
+    pub fn tell(&self, message: &str) {
+        if let Some(observer) = &self.observer {
+            observer(message);
+        }
+    }
+
+    /// The observer, for code that reports progress from inside a stage.
+    pub fn observer(&self) -> Option<StageObserver> {
+        self.observer.clone()
     }
 
     pub fn stages(&self) -> &[(String, Duration)] {

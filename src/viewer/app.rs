@@ -901,7 +901,7 @@ impl ViewerApp {
         self.take_dialog_answer();
         self.keyboard(&ctx);
         self.animate(&ctx);
-        if !self.solves.progress().running.is_none() || !self.asked.is_empty() {
+        if self.solves.progress().running.is_some() || !self.asked.is_empty() {
             ctx.request_repaint_after(Duration::from_millis(100));
         }
         ctx.set_zoom_factor(if self.presentation { 1.6 } else { 1.0 });

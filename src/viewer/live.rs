@@ -81,19 +81,18 @@ impl Backend for SolveBackend {
             None => {
                 // Drop the old model first: two full models need twice the memory.
                 self.current = None;
-                job.set_stage("normal modes");
-                let analysis = Analysis::run(scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
+                let mut timings = Timings::observed(job.stage_reporter());
+                let analysis = Analysis::run(scenario, &mut timings).map_err(|e| e.to_string())?;
                 let geometry = SceneGeometry::new(&analysis.model);
                 let s = Arc::new(Structure { analysis, geometry });
                 self.current = Some((key, Arc::clone(&s)));
                 s
             }
         };
-        job.set_stage("complex eigenvalues");
         let parameters = SolveParameters::from_scenario(scenario);
         let solution = structure
             .analysis
-            .solve(&parameters, request.band, Shapes::None, &mut Timings::default())
+            .solve(&parameters, request.band, Shapes::None, &mut Timings::observed(job.stage_reporter()))
             .map_err(|e| e.to_string())?;
         Ok(LiveSolution { structure, scenario: scenario.clone(), parameters, solution, rebuilt })
     }

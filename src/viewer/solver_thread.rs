@@ -41,9 +41,20 @@ impl Job {
     }
 
     pub fn set_stage(&self, stage: &str) {
-        if let Ok(mut s) = self.stage.lock() {
-            stage.clone_into(&mut s);
-        }
+        set(&self.stage, stage);
+    }
+
+    /// `set_stage` as a shareable function, for progress told from deep in a
+    /// solve (a `Timings` observer, from the solver's own worker threads).
+    pub fn stage_reporter(&self) -> Arc<dyn Fn(&str) + Send + Sync> {
+        let stage = Arc::clone(&self.stage);
+        Arc::new(move |s: &str| set(&stage, s))
+    }
+}
+
+fn set(slot: &Mutex<String>, stage: &str) {
+    if let Ok(mut s) = slot.lock() {
+        stage.clone_into(&mut s);
     }
 }
 

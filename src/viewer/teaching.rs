@@ -8,6 +8,9 @@ use egui_plot::{Corner, HLine, Legend, Line, Plot, PlotPoints, VLine};
 
 use crate::solver::two_dof::TwoDofModel;
 
+/// What a plot reads off an eigenvalue λ: its frequency or its growth rate.
+type EigenvaluePart = fn(faer::c64) -> f64;
+
 const VIEWER_MU: egui::Color32 = egui::Color32::from_rgb(230, 120, 0);
 
 /// Draws f and Re λ of the 2-DOF model against μ, with μ_c, and the full
@@ -46,7 +49,7 @@ pub fn ui(
         l.sort_by(|a, b| a.im.total_cmp(&b.im));
         l
     };
-    let curve = |k: usize, part: fn(faer::c64) -> f64| -> PlotPoints {
+    let curve = |k: usize, part: EigenvaluePart| -> PlotPoints {
         mus.iter()
             .filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)]))
             .collect()
@@ -81,7 +84,7 @@ pub fn ui(
                     .text_style(egui::TextStyle::Small),
             )
     };
-    let parts: [(&str, &str, Corner, fn(faer::c64) -> f64); 2] = [
+    let parts: [(&str, &str, Corner, EigenvaluePart); 2] = [
         (
             "two-dof frequency",
             "2-DOF f [Hz]",

@@ -111,15 +111,17 @@ pub fn modes_below(
     lambda_max: f64,
     options: &LanczosOptions,
 ) -> Result<NormalModes, EigenError> {
-    modes_below_with_report(k, m, lambda_max, options).map(|(modes, _)| modes)
+    modes_below_with_report(k, m, lambda_max, options, &|_, _| {}).map(|(modes, _)| modes)
 }
 
-/// [`modes_below`] together with its work and timings.
+/// [`modes_below`] together with its work and timings; `on_slice(done, slices)` is called once the
+/// spectrum is partitioned and after each slice is solved (from the worker threads), for progress.
 pub fn modes_below_with_report(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
     lambda_max: f64,
     options: &LanczosOptions,
+    on_slice: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(NormalModes, SolveReport), EigenError> {
     let started = Instant::now();
     validate(lambda_max, options)?;
@@ -137,6 +139,7 @@ pub fn modes_below_with_report(
     let clock = Instant::now();
     let slices = partition(&inverter, lambda_max, options.modes_per_slice, threads, &mut report)?;
     report.partition_seconds = clock.elapsed().as_secs_f64();
+    on_slice(0, slices.len());
 
     let clock = Instant::now();
     let params = LanczosParams {
@@ -150,6 +153,7 @@ pub fn modes_below_with_report(
     // Largest slices first, for a balanced finish.
     let mut order: Vec<usize> = (0..slices.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(slices[i].expected));
+    let finished = AtomicUsize::new(0);
     let solutions = parallel_map(&order, threads, |&i| {
         let slice_params = LanczosParams { seed: params.seed.wrapping_add(i as u64), ..params };
         let mut solution = solve_slice(&inverter, slices[i], slice_params, Par::Seq)?;
@@ -157,6 +161,7 @@ pub fn modes_below_with_report(
         check_residuals(&pencil, &solution, offsets[i], options.residual_tolerance)?;
         solution.report.residual_seconds = clock.elapsed().as_secs_f64();
         solution.report.total_seconds += solution.report.residual_seconds;
+        on_slice(finished.fetch_add(1, Ordering::Relaxed) + 1, slices.len());
         Ok((i, solution))
     })?;
     report.slices_seconds = clock.elapsed().as_secs_f64();
@@ -476,13 +481,22 @@ mod tests {
     }
 
     /// Fixed–fixed spring–mass chain, closed form ω_j² = 4 k/m sin²(jπ/(2(n+1))): 300 of 2000
-    /// modes, each to 1e-9 relative, M-orthonormal.
+    /// modes, each to 1e-9 relative, M-orthonormal. Progress is told once per slice, up to all.
     #[test]
     fn fixed_chain_matches_closed_form() {
         let problem = chain(2000, ChainEnds::Fixed);
         let cutoff = problem.cutoff_keeping(300);
-        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &LanczosOptions::default()).unwrap();
+        let told = Mutex::new(Vec::new());
+        let on_slice = |done, slices| told.lock().unwrap().push((done, slices));
+        let (modes, report) =
+            modes_below_with_report(&problem.k, &problem.m, cutoff, &LanczosOptions::default(), &on_slice).unwrap();
         println!("{report}");
+        // Slices finish on several threads: the counts arrive in any order.
+        let mut told = told.into_inner().unwrap();
+        told.sort();
+        let slices = report.slices.len();
+        assert!(slices > 1, "the test wants several slices");
+        assert_eq!(told, (0..=slices).map(|d| (d, slices)).collect::<Vec<_>>());
         assert_eq!(modes.eigenvalues.len(), 300);
         let error = worst_relative_error(&problem, &modes);
         let orthonormality = orthonormality_error(&problem.m, &modes.vectors);
@@ -518,7 +532,7 @@ mod tests {
         let kept = problem.whole_multiplets(150);
         let cutoff = problem.cutoff_keeping(kept);
         let options = LanczosOptions { block_size: 4, ..Default::default() };
-        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options).unwrap();
+        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options, &|_, _| {}).unwrap();
         println!("{report}");
         assert_eq!(modes.eigenvalues.len(), kept);
         assert_multiplicities(&problem, &modes);
@@ -605,7 +619,7 @@ mod tests {
         let problem = chain(4000, ChainEnds::Fixed);
         let cutoff = problem.cutoff_keeping(1000);
         let options = LanczosOptions { modes_per_slice: 40, ..Default::default() };
-        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options).unwrap();
+        let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options, &|_, _| {}).unwrap();
         // Thin enough that a shift placed from σ₀ (70% of the way up) would lie below zero.
         assert!(report.slices[0].upper < 0.4 * LOWER_MARGIN * cutoff, "lowest slice ends at {:e}", report.slices[0].upper);
         assert_eq!(modes.eigenvalues.len(), 1000);
@@ -643,7 +657,7 @@ mod tests {
     fn timing_spring_lattice() {
         let (k, m) = spring_lattice(60, 14, 14, 0.05);
         let cutoff = (2.0 * std::f64::consts::PI * LATTICE_CUTOFF_HZ).powi(2);
-        let (modes, report) = modes_below_with_report(&k, &m, cutoff, &LanczosOptions::default()).unwrap();
+        let (modes, report) = modes_below_with_report(&k, &m, cutoff, &LanczosOptions::default(), &|_, _| {}).unwrap();
         println!("{report}");
         let clock = Instant::now();
         verify_sturm(&k, &m, cutoff, &modes).unwrap();
