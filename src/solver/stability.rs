@@ -257,10 +257,10 @@ impl Stability {
                 phi.ncols()
             )));
         }
-        // u = T Φ η, real and imaginary parts expanded separately.
-        let q = Mat::from_fn(phi.nrows(), 2, |r, part| {
-            (0..eta.nrows()).map(|j| phi[(r, j)] * if part == 0 { eta[j].re } else { eta[j].im }).sum()
-        });
+        // u = T Φ [Re η, Im η]: one matrix product (Φ is column-major; a
+        // row-by-row sum would stride through all of it once per DOF).
+        let parts = Mat::from_fn(eta.nrows(), 2, |j, part| if part == 0 { eta[j].re } else { eta[j].im });
+        let q = phi * &parts;
         let u = tied.reduction.expand(q.as_ref());
         let mut shape: Vec<c64> = (0..model.ndof).map(|d| c64::new(u[(d, 0)], u[(d, 1)])).collect();
         let scale = largest_translation(model, &shape);
