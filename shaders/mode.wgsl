@@ -110,6 +110,9 @@ fn vs_surface(s: StaticIn, m: ModalIn) -> SurfaceOut {
         }
     } else if s.surface == 1u {
         albedo = vec3<f32>(0.32, 0.30, 0.28);
+    } else if s.surface == 3u {
+        // Spring glyphs: painted red-orange, a hue the colour map never takes.
+        albedo = vec3<f32>(0.55, 0.10, 0.03);
     } else {
         albedo = vec3<f32>(0.16, 0.14, 0.12);
     }

@@ -7,7 +7,7 @@
 //! most unstable mode. Images are written under the target directory's test
 //! tmpdir for inspection.
 
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, TAU};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -15,12 +15,13 @@ use faer::c64;
 use glam::{DVec3, Vec2, Vec3};
 use image::RgbaImage;
 use railmodes::render::frame::OFFSCREEN_FORMAT;
-use railmodes::render::mesh::{SceneGeometry, SurfaceKind};
+use railmodes::render::mesh::{Layer, SceneGeometry, SpringDirection, SurfaceKind};
 use railmodes::render::{
     write_frames, ColourBy, FrameSettings, Gpu, ModeScene, RenderError, Renderer, View, ViewPreset,
 };
 use railmodes::solver::model::{Model, Part};
 use railmodes::solver::scenario::Scenario;
+use railmodes::solver::track::RailLayout;
 
 /// Set when this binary runs itself as the child of the no-adapter test.
 const NO_ADAPTER_CHILD: &str = "RAILMODES_TEST_NO_ADAPTER_CHILD";
@@ -364,21 +365,17 @@ fn export_writes_a_cycle_atomically() {
     let frames_dir = root.join("frames");
     let gif = root.join("cycle.gif");
     let report = write_frames(&mut renderer, &scene, &settings, 8, &frames_dir, Some(&gif)).unwrap();
-    println!(
-        "1280×720, {}: {:.1} ms per frame (render + readback + PNG), {:.0} fps; GIF {:.2} s for 8 frames",
-        renderer.gpu().describe(),
-        1e3 * report.per_frame_seconds,
-        1.0 / report.per_frame_seconds,
-        report.gif_seconds
-    );
+    print_export_speed("4× MSAA, with GIF", &report);
     assert_eq!(report.files.len(), 8);
+    // The pipelined export writes exactly the frames of sequential renders.
     for (k, file) in report.files.iter().enumerate() {
         assert_eq!(file, &frames_dir.join(format!("frame_{k:04}.png")));
-        assert_eq!(image::image_dimensions(file).unwrap(), (1280, 720));
+        let written = image::open(file).unwrap().to_rgba8();
+        let direct =
+            renderer.render(&scene, &FrameSettings { theta: TAU * k as f64 / 8.0, ..settings.clone() }).unwrap();
+        assert!(written.as_raw() == direct.as_raw(), "frame {k} differs from a direct render at its phase");
     }
     let second = image::open(&report.files[2]).unwrap().to_rgba8();
-    let direct = renderer.render(&scene, &FrameSettings { theta: PI / 2.0, ..settings.clone() }).unwrap();
-    assert!(second.as_raw() == direct.as_raw(), "frame 2 of 8 is θ = π/2");
     let gif_frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap()))
         .map(|d| image::AnimationDecoder::into_frames(d).count())
         .unwrap();
@@ -397,22 +394,40 @@ fn export_writes_a_cycle_atomically() {
     let missing = write_frames(&mut renderer, &scene, &settings, 2, &root.join("no/such/dir"), None);
     println!("{}", missing.as_ref().unwrap_err());
     assert!(matches!(missing, Err(RenderError::Output(_))));
+    // A failure mid-cycle, with frames already written and one waiting for
+    // the writer: the growth e^{200 θ} overflows from frame 5 of 8 on (the
+    // tiny scale factor keeps the frames before it drawable).
+    let overflowing = FrameSettings { growth_per_radian: 200.0, scale_factor: 1e-300, ..settings.clone() };
+    let failed =
+        write_frames(&mut renderer, &scene, &overflowing, 8, &root.join("overflow"), Some(&root.join("o.gif")));
+    println!("{}", failed.as_ref().unwrap_err());
+    assert!(matches!(failed, Err(RenderError::Settings(_))));
     assert_eq!(listing(), before, "failed exports left files behind");
 
     // Without MSAA: the same frames less edge smoothing, and faster on a software device.
     let mut single = Renderer::new(Gpu::headless().unwrap(), OFFSCREEN_FORMAT, 1).unwrap();
     let plain_dir = root.join("single-sample");
     let report = write_frames(&mut single, &scene, &settings, 8, &plain_dir, None).unwrap();
-    println!(
-        "1280×720 without MSAA: {:.1} ms per frame, {:.0} fps",
-        1e3 * report.per_frame_seconds,
-        1.0 / report.per_frame_seconds
-    );
+    print_export_speed("1× (no MSAA)", &report);
     let aliased = image::open(&report.files[2]).unwrap().to_rgba8();
     let edges = differing_fraction(&aliased, &second, 24);
     println!("1× vs 4× MSAA: {:.2} % of pixels differ by more than 24", 100.0 * edges);
     assert!(edges < 0.05, "{edges}");
     assert!(matches!(Renderer::new(Gpu::headless().unwrap(), OFFSCREEN_FORMAT, 2), Err(RenderError::Settings(_))));
+}
+
+fn print_export_speed(what: &str, report: &railmodes::render::ExportReport) {
+    let stages = &report.stages;
+    println!(
+        "1280×720, {what}: {:.1} ms per frame (wall), {:.1} fps; stages: render + readback {:.1} ms, \
+         PNG encode {:.1} ms, write {:.1} ms; GIF {:.2} s",
+        1e3 * report.per_frame_seconds,
+        1.0 / report.per_frame_seconds,
+        1e3 * stages.render,
+        1e3 * stages.png_encode,
+        1e3 * stages.write,
+        report.gif_seconds
+    );
 }
 
 /// The overlay (a caption panel) is copied pixel for pixel into the
@@ -535,4 +550,190 @@ fn most_unstable_solver_mode_renders_and_moves() {
         100.0 * drawn
     );
     assert!(phase > 0.005 && moved > 0.005, "the mode barely moves the frame: {phase}, {moved}");
+}
+
+/// The spring glyphs' red-orange, which neither the colour map nor the
+/// grey sleepers, steel and ground take.
+fn is_spring_colour(pixel: &image::Rgba<u8>) -> bool {
+    let [r, g, b, _] = pixel.0.map(i32::from);
+    r > g + 30 && r > b + 30
+}
+
+/// Spring glyphs appear only when asked for, where the camera projects
+/// them: in the high-rail close-up and the track view (plain colour, so
+/// only the springs are red-orange), springs off leaves no spring-coloured
+/// pixel; springs on gives many, every one of them inside the projected
+/// box of some glyph's vertices (3 px margin), and the box of a coil at a
+/// sleeper next to the wheelset holds some.
+#[test]
+fn spring_glyphs_are_drawn_only_when_shown() {
+    let scene = scene_with(None);
+    let geometry = scene.geometry();
+    let glyph_vertices: usize = geometry.springs.iter().map(|g| g.vertices.len()).sum();
+    println!(
+        "{} spring glyphs, {glyph_vertices} vertices ({:.0} % of the scene's {})",
+        geometry.springs.len(),
+        100.0 * glyph_vertices as f64 / geometry.vertices.len() as f64,
+        geometry.vertices.len()
+    );
+    let supports = RailLayout::new(&fixture().model.scenario).supports.len();
+    assert_eq!(geometry.springs.len(), 2 * supports * 3, "two vertical and one lateral coil per rail and sleeper");
+    let mut renderer = renderer();
+    let (width, height) = (640, 360);
+    for preset in [ViewPreset::ContactLeft, ViewPreset::Track] {
+        let settings =
+            FrameSettings { view: View::Preset(preset), width, height, colour: ColourBy::Plain, ..Default::default() };
+        let off = renderer.render(&scene, &settings).unwrap();
+        let on = renderer.render(&scene, &FrameSettings { show_springs: true, ..settings.clone() }).unwrap();
+        on.save(output_dir().join(format!("springs_{}.png", preset.name()))).unwrap();
+        let camera = settings.camera(&scene);
+        let boxes: Vec<(Vec2, Vec2)> = geometry
+            .springs
+            .iter()
+            .filter_map(|glyph| {
+                let pixels: Option<Vec<Vec2>> = glyph
+                    .vertices
+                    .clone()
+                    .map(|i| camera.project(geometry.position(i as usize), width, height))
+                    .collect();
+                let pixels = pixels?;
+                let low = pixels.iter().fold(Vec2::INFINITY, |a, p| a.min(*p)) - 3.0;
+                let high = pixels.iter().fold(Vec2::NEG_INFINITY, |a, p| a.max(*p)) + 3.0;
+                Some((low, high))
+            })
+            .collect();
+        let inside = |x: u32, y: u32| {
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            boxes.iter().any(|(lo, hi)| p.cmpge(*lo).all() && p.cmple(*hi).all())
+        };
+        let red_off = off.pixels().filter(|p| is_spring_colour(p)).count();
+        let red_on: Vec<(u32, u32)> =
+            on.enumerate_pixels().filter(|(_, _, p)| is_spring_colour(p)).map(|(x, y, _)| (x, y)).collect();
+        let stray = red_on.iter().filter(|&&(x, y)| !inside(x, y)).count();
+        println!(
+            "{}: spring-coloured pixels off {red_off}, on {} ({stray} outside the glyph boxes)",
+            preset.name(),
+            red_on.len()
+        );
+        assert_eq!(red_off, 0, "{}: spring colour without springs", preset.name());
+        assert!(red_on.len() > 50, "{}: springs barely drawn", preset.name());
+        assert_eq!(stray, 0, "{}: spring-coloured pixels away from the springs", preset.name());
+    }
+    // A coil at the first sleeper behind the wheelset on the high rail, in the close-up.
+    let settings = FrameSettings {
+        view: View::Preset(ViewPreset::ContactLeft),
+        width,
+        height,
+        colour: ColourBy::Plain,
+        show_springs: true,
+        ..Default::default()
+    };
+    let on = renderer.render(&scene, &settings).unwrap();
+    let camera = settings.camera(&scene);
+    let near = geometry.springs.iter().filter(|g| g.rail == 0 && (g.x + 0.3).abs() < 1e-9);
+    let red_near: usize = near
+        .map(|glyph| {
+            let pixels: Vec<Vec2> = glyph
+                .vertices
+                .clone()
+                .filter_map(|i| camera.project(geometry.position(i as usize), width, height))
+                .collect();
+            let low = pixels.iter().fold(Vec2::INFINITY, |a, p| a.min(*p)).max(Vec2::ZERO);
+            let high =
+                pixels.iter().fold(Vec2::NEG_INFINITY, |a, p| a.max(*p)).min(Vec2::new(width as f32, height as f32));
+            let (x0, y0, x1, y1) = (low.x as u32, low.y as u32, high.x as u32, high.y as u32);
+            (x0..x1)
+                .flat_map(|x| (y0..y1).map(move |y| (x, y)))
+                .filter(|&(x, y)| is_spring_colour(on.get_pixel(x, y)))
+                .count()
+        })
+        .sum();
+    println!("contact-left: {red_near} spring-coloured pixels in the boxes of the coils at x = -0.3 m");
+    assert!(red_near > 20, "the coils next to the wheelset are not where they project");
+}
+
+/// The glyphs move with their rail: a synthetic translation u = (0, 0.3, 1)
+/// of one rail node (per unit of φ, no rotation), at a sleeper, moves the
+/// rail-end wire ring of each of that sleeper's coils by exactly s u (the
+/// node's own DOFs, read from the shape vector), the fixed-end ring not at
+/// all, and the ring halfway along the wire by s u / 2; the coils of other
+/// sleepers stay put.
+#[test]
+fn spring_glyphs_follow_their_rail_node() {
+    let model = &fixture().model;
+    let x = 0.3;
+    let rail = &model.rails[0];
+    let node = *rail.nodes.iter().find(|&&n| (model.positions[n].x - x).abs() < 1e-9).expect("a node at the sleeper");
+    let mut shape = vec![c64::new(0.0, 0.0); model.ndof];
+    let d = model.first_dof[node];
+    shape[d + 1] = c64::new(0.3, 0.0);
+    shape[d + 2] = c64::new(1.0, 0.0);
+    let u = Vec3::new(shape[d].re as f32, shape[d + 1].re as f32, shape[d + 2].re as f32);
+    let scene = scene_with(Some(&shape));
+    let scale = FrameSettings::default().displacement_scale(&scene);
+    let geometry = scene.geometry();
+    let moved = |i: u32| scene.displaced_position(i as usize, 0.0, scale) - geometry.position(i as usize);
+    // Positions are f32: 1 µm is a few roundings of a coordinate under 2 m.
+    let tolerance = 1e-6;
+    let mut checked = 0;
+    for glyph in &geometry.springs {
+        let rings = glyph.vertices.len() as u32 / glyph.ring;
+        let middle = glyph.vertices.start + (rings - 1) / 2 * glyph.ring;
+        let t = ((rings - 1) / 2) as f32 / (rings - 1) as f32;
+        let (top, bottom, half) = (glyph.rail_end_vertices(), glyph.fixed_end_vertices(), middle..middle + glyph.ring);
+        let here = glyph.rail == 0 && (glyph.x - x).abs() < 1e-9;
+        let expected = if here { scale as f32 * u } else { Vec3::ZERO };
+        for i in top {
+            assert!((moved(i) - expected).length() < tolerance, "{:?} rail end moved by {}", glyph.direction, moved(i));
+        }
+        for i in bottom {
+            assert!(moved(i).length() < tolerance, "{:?} fixed end moved by {}", glyph.direction, moved(i));
+        }
+        for i in half {
+            assert!((moved(i) - (1.0 - t) * expected).length() < tolerance, "middle moved by {}", moved(i));
+        }
+        checked += usize::from(here);
+    }
+    println!("displacement scale {scale:.4} m per unit; {checked} coils at the displaced node checked");
+    let at_node = geometry.springs.iter().filter(|g| g.rail == 0 && (g.x - x).abs() < 1e-9);
+    let directions: Vec<SpringDirection> = at_node.map(|g| g.direction).collect();
+    assert_eq!(directions, [SpringDirection::Vertical, SpringDirection::Vertical, SpringDirection::Lateral]);
+    assert_eq!(checked, 3);
+}
+
+/// show_sleepers = false removes the sleeper blocks: in the track view,
+/// the pixels where the sleepers' top centres project (between the rails)
+/// change for nearly every sleeper in the frame.
+#[test]
+fn sleepers_can_be_switched_off() {
+    let scene = scene_with(None);
+    let mut renderer = renderer();
+    let (width, height) = (640, 360);
+    let settings = FrameSettings {
+        view: View::Preset(ViewPreset::Track),
+        width,
+        height,
+        colour: ColourBy::Plain,
+        ..Default::default()
+    };
+    let with = renderer.render(&scene, &settings).unwrap();
+    let without = renderer.render(&scene, &FrameSettings { show_sleepers: false, ..settings.clone() }).unwrap();
+    without.save(output_dir().join("track_without_sleepers.png")).unwrap();
+    let geometry = scene.geometry();
+    let sleepers = geometry.chunks.iter().find(|c| c.layer == Layer::Sleepers).expect("a sleeper chunk");
+    let (centre_y, top) = (0.5 * (sleepers.low.y + sleepers.high.y), sleepers.high.z);
+    let camera = settings.camera(&scene);
+    let (mut in_frame, mut changed) = (0, 0);
+    for support in RailLayout::new(&fixture().model.scenario).supports {
+        let Some(px) = camera.project(Vec3::new(support.x as f32, centre_y, top), width, height) else { continue };
+        if px.x < 0.0 || px.y < 0.0 || px.x >= width as f32 || px.y >= height as f32 {
+            continue;
+        }
+        in_frame += 1;
+        let (a, b) = (with.get_pixel(px.x as u32, px.y as u32), without.get_pixel(px.x as u32, px.y as u32));
+        changed += usize::from((0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8));
+    }
+    println!("sleepers in frame {in_frame}, their top centres changed {changed}");
+    assert!(in_frame > 20);
+    assert!(changed as f64 >= 0.9 * in_frame as f64, "{changed} of {in_frame} sleepers removed");
 }

@@ -10,7 +10,8 @@ use faer::c64;
 use super::solve::band_for;
 use crate::output::check_writable;
 use crate::render::caption::caption_panel;
-use crate::render::{write_frames, FrameSettings, ModeScene, Renderer, View, ViewPreset};
+use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
+use crate::render::{write_frames, FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
 use crate::solver::analysis::{Analysis, Shapes};
 use crate::solver::model::Model;
 use crate::solver::scenario::Scenario;
@@ -59,6 +60,16 @@ pub struct ExportArgs {
     /// Leave out the caption (scenario, μ, f, ζ, wavelength).
     #[arg(long)]
     pub no_caption: bool,
+    /// Draw the sleeper supports' springs (coils moving with the rails).
+    #[arg(long)]
+    pub springs: bool,
+    /// Leave out the sleeper blocks.
+    #[arg(long)]
+    pub no_sleepers: bool,
+    /// Samples per pixel, 1 or 4 (anti-aliasing). Default: 4 on a GPU, 1 on
+    /// a software rasteriser (lavapipe), where 4× costs about twice the frame time.
+    #[arg(long, value_name = "N")]
+    pub msaa: Option<u32>,
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
@@ -109,7 +120,9 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
         }
     }
 
-    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    let gpu = Gpu::headless().map_err(|e| e.to_string())?;
+    let samples = args.msaa.unwrap_or_else(|| suggested_samples(&gpu));
+    let mut renderer = Renderer::new(gpu, OFFSCREEN_FORMAT, samples).map_err(|e| format!("--msaa {samples}: {e}"))?;
     let chosen = match (&args.scenario, &args.json) {
         (Some(path), None) => solve_mode(path, args)?,
         (None, Some(path)) => mode_from_json(path, args)?,
@@ -139,20 +152,28 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
         view: View::Preset(view),
         width,
         height,
+        show_sleepers: !args.no_sleepers,
+        show_springs: args.springs,
         ..Default::default()
     };
     let report = write_frames(&mut renderer, &scene, &settings, args.frames, out, args.gif.as_deref().map(Path::new))
         .map_err(|e| e.to_string())?;
+    let stages = &report.stages;
     say!(
-        "mode {:.3} Hz, zeta {:.5}: wrote {} frames ({}x{}, view {}) into {}, {:.1} ms per frame (render + readback + PNG)",
+        "mode {:.3} Hz, zeta {:.5}: wrote {} frames ({}x{}, {}x MSAA, view {}) into {}, {:.1} ms per frame \
+         (wall time / frames; stages, overlapping: render + readback {:.1} ms, PNG encode {:.1} ms, write {:.1} ms)",
         chosen.frequency_hz,
         chosen.damping_ratio,
         report.files.len(),
         width,
         height,
+        samples,
         view.name(),
         args.out,
-        1e3 * report.per_frame_seconds
+        1e3 * report.per_frame_seconds,
+        1e3 * stages.render,
+        1e3 * stages.png_encode,
+        1e3 * stages.write
     );
     if let Some(gif) = &report.gif {
         say!("wrote {} ({:.2} s)", gif.display(), report.gif_seconds);
@@ -165,7 +186,8 @@ fn solve_mode(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
     let band = band_for(&args.band, &scenario)?;
     let analysis = Analysis::run(&scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
     let parameters = SolveParameters::from_scenario(&scenario);
-    let solution = analysis.solve(&parameters, band, Shapes::None, &mut Timings::default()).map_err(|e| e.to_string())?;
+    let solution =
+        analysis.solve(&parameters, band, Shapes::None, &mut Timings::default()).map_err(|e| e.to_string())?;
     let eigenvalue = match args.mode {
         Some(k) => {
             let mut by_frequency = solution.eigenvalues.clone();
@@ -205,7 +227,9 @@ fn mode_from_json(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
         Some(k) => modes.get(k - 1).ok_or_else(|| format!("--mode {k}: {path} holds {} mode shapes", modes.len()))?,
         None => modes
             .iter()
-            .min_by(|a, b| a["damping_ratio"].as_f64().unwrap_or(0.0).total_cmp(&b["damping_ratio"].as_f64().unwrap_or(0.0)))
+            .min_by(|a, b| {
+                a["damping_ratio"].as_f64().unwrap_or(0.0).total_cmp(&b["damping_ratio"].as_f64().unwrap_or(0.0))
+            })
             .expect("non-empty"),
     };
     let numbers = |key: &str| -> Result<Vec<f64>, String> {

@@ -1,6 +1,12 @@
 //! Animation export: one cycle of a mode as a numbered PNG sequence, and
 //! optionally a looping GIF.
 //!
+//! Frames are pipelined: the calling thread renders and reads back frame
+//! k + 1 while a writer thread encodes and writes frame k, with at most
+//! [`FRAMES_IN_FLIGHT`] frames waiting between them, so the CPU-bound PNG
+//! (and GIF) encoding overlaps the rendering instead of adding to it. The
+//! writer takes frames in order, so files are written in phase order.
+//!
 //! Everything is written beside its destination under a temporary name and
 //! renamed into place at the end, so a failed or interrupted export leaves
 //! neither a half-filled frame directory nor a truncated GIF.
@@ -8,9 +14,12 @@
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 use std::time::Instant;
 
 use image::codecs::gif::{GifEncoder, Repeat};
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::{ImageEncoder, RgbaImage};
 
 use crate::output::OutputError;
 
@@ -23,6 +32,15 @@ const GIF_FRAME_DELAY_MS: u32 = 40;
 /// GIF colour quantisation speed, 1 (best) to 30 (fastest); 10 keeps the
 /// colour map's gradients smooth at a few tens of ms a frame.
 const GIF_SPEED: i32 = 10;
+/// Rendered frames that may wait for the writer: one keeps both threads
+/// busy; more would only hold more 1280×720 images in memory.
+pub const FRAMES_IN_FLIGHT: usize = 1;
+/// PNG settings: fast deflate (fdeflate) with the Paeth row filter. On
+/// 1280×720 frames (release build) that encodes in about 4 ms and 490 kB,
+/// against 8 ms and 500 kB with the adaptive filter and 110 ms and 370 kB
+/// with the default (zlib-level) compression.
+const PNG_COMPRESSION: CompressionType = CompressionType::Fast;
+const PNG_FILTER: FilterType = FilterType::Paeth;
 
 /// What an export wrote and how fast.
 #[derive(Clone, Debug)]
@@ -30,10 +48,27 @@ pub struct ExportReport {
     /// The PNG frames, in phase order (frame k at θ₀ + 2πk/frames).
     pub files: Vec<PathBuf>,
     pub gif: Option<PathBuf>,
-    /// Mean time per frame to render, read back, encode and write its PNG, s.
+    /// Wall time of the whole export divided by the frames, s: render,
+    /// readback, PNG encoding and writing (and the GIF when asked for),
+    /// as pipelined.
     pub per_frame_seconds: f64,
-    /// Time spent encoding the GIF, s (0 without one).
+    /// Time spent encoding the GIF, s (0 without one); it overlaps rendering.
     pub gif_seconds: f64,
+    /// Mean time per frame in each stage, s; the stages overlap.
+    pub stages: StageSeconds,
+}
+
+/// Mean time per frame of each export stage, s. Render and readback run
+/// on the calling thread, encoding and writing on the writer thread, at
+/// the same time: their sum exceeds the wall time per frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageSeconds {
+    /// Recording, submitting and drawing the frame, reading it back.
+    pub render: f64,
+    /// PNG encoding into memory.
+    pub png_encode: f64,
+    /// Writing the PNG file.
+    pub write: f64,
 }
 
 /// Renders `frames` phases of one cycle, θ = θ₀ + 2πk/frames from the
@@ -51,8 +86,9 @@ pub fn write_frames(
         return Err(RenderError::Settings("an animation needs at least one frame".into()));
     }
     check_destination(out_dir)?;
+    let started = Instant::now();
     let staging = Staging::new(out_dir, gif)?;
-    let mut gif_encoder = match &staging.gif {
+    let gif_encoder = match &staging.gif {
         Some(path) => {
             let file = File::create(path).map_err(|e| output_error(path, e))?;
             let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file), GIF_SPEED);
@@ -61,39 +97,100 @@ pub fn write_frames(
         }
         None => None,
     };
-    let (mut frame_seconds, mut gif_seconds) = (0.0, 0.0);
-    let mut names = Vec::with_capacity(frames);
-    for k in 0..frames {
+    let mut writer = FrameWriter {
+        dir: staging.dir.clone(),
+        gif: gif_encoder,
+        names: Vec::new(),
+        totals: StageSeconds::default(),
+        gif_seconds: 0.0,
+    };
+    let mut render_seconds = 0.0;
+    let writer = std::thread::scope(|scope| {
+        let (sender, receiver) = mpsc::sync_channel::<RgbaImage>(FRAMES_IN_FLIGHT);
+        let writing = scope.spawn(move || {
+            for image in receiver {
+                writer.write(image)?;
+            }
+            Ok::<FrameWriter, RenderError>(writer)
+        });
+        let mut rendered = Ok(());
+        for k in 0..frames {
+            let frame_started = Instant::now();
+            let frame_settings = FrameSettings {
+                theta: settings.theta + std::f64::consts::TAU * k as f64 / frames as f64,
+                ..settings.clone()
+            };
+            match renderer.render(scene, &frame_settings) {
+                Ok(image) => {
+                    render_seconds += frame_started.elapsed().as_secs_f64();
+                    // A closed channel means the writer failed: its error is returned below.
+                    if sender.send(image).is_err() {
+                        break;
+                    }
+                }
+                Err(e) => {
+                    rendered = Err(e);
+                    break;
+                }
+            }
+        }
+        drop(sender);
+        let written = writing.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        rendered.and(written)
+    })?;
+    let FrameWriter { gif: gif_encoder, names, totals, gif_seconds, .. } = writer;
+    drop(gif_encoder);
+    staging.commit(out_dir, gif)?;
+    let mean = |total: f64| total / frames as f64;
+    Ok(ExportReport {
+        files: names.iter().map(|n| out_dir.join(n)).collect(),
+        gif: gif.map(Path::to_path_buf),
+        per_frame_seconds: mean(started.elapsed().as_secs_f64()),
+        gif_seconds,
+        stages: StageSeconds {
+            render: mean(render_seconds),
+            png_encode: mean(totals.png_encode),
+            write: mean(totals.write),
+        },
+    })
+}
+
+/// The writer thread's end of an export: encodes each frame it is handed
+/// as the next PNG of the staging directory and the next GIF frame.
+struct FrameWriter {
+    dir: PathBuf,
+    gif: Option<GifEncoder<BufWriter<File>>>,
+    names: Vec<String>,
+    /// Seconds spent encoding and writing PNGs (summed over the frames)...
+    totals: StageSeconds,
+    /// ... and encoding the GIF.
+    gif_seconds: f64,
+}
+
+impl FrameWriter {
+    fn write(&mut self, image: RgbaImage) -> Result<(), RenderError> {
         let started = Instant::now();
-        let frame_settings = FrameSettings {
-            theta: settings.theta + std::f64::consts::TAU * k as f64 / frames as f64,
-            ..settings.clone()
-        };
-        let image = renderer.render(scene, &frame_settings)?;
-        let name = format!("frame_{k:04}.png");
-        let path = staging.dir.join(&name);
-        let mut writer = BufWriter::new(File::create(&path).map_err(|e| output_error(&path, e))?);
-        image.write_to(&mut writer, image::ImageFormat::Png).map_err(|e| RenderError::Image(e.to_string()))?;
-        writer.into_inner().map_err(|e| output_error(&path, e.error()))?;
-        frame_seconds += started.elapsed().as_secs_f64();
-        names.push(name);
-        if let Some(encoder) = &mut gif_encoder {
-            let started = Instant::now();
+        let mut png = Vec::new();
+        PngEncoder::new_with_quality(&mut png, PNG_COMPRESSION, PNG_FILTER)
+            .write_image(image.as_raw(), image.width(), image.height(), image::ExtendedColorType::Rgba8)
+            .map_err(|e| RenderError::Image(e.to_string()))?;
+        let encoded = Instant::now();
+        let name = format!("frame_{:04}.png", self.names.len());
+        let path = self.dir.join(&name);
+        std::fs::write(&path, &png).map_err(|e| output_error(&path, e))?;
+        let written = Instant::now();
+        self.names.push(name);
+        self.totals.png_encode += (encoded - started).as_secs_f64();
+        self.totals.write += (written - encoded).as_secs_f64();
+        if let Some(encoder) = &mut self.gif {
             let delay = image::Delay::from_numer_denom_ms(GIF_FRAME_DELAY_MS, 1);
             encoder
                 .encode_frame(image::Frame::from_parts(image, 0, 0, delay))
                 .map_err(|e| RenderError::Image(e.to_string()))?;
-            gif_seconds += started.elapsed().as_secs_f64();
+            self.gif_seconds += written.elapsed().as_secs_f64();
         }
+        Ok(())
     }
-    drop(gif_encoder);
-    staging.commit(out_dir, gif)?;
-    Ok(ExportReport {
-        files: names.iter().map(|n| out_dir.join(n)).collect(),
-        gif: gif.map(Path::to_path_buf),
-        per_frame_seconds: frame_seconds / frames as f64,
-        gif_seconds,
-    })
 }
 
 /// The frame directory may be new, or an existing empty directory: an

@@ -8,6 +8,18 @@ use super::gpu::{Gpu, RenderError};
 /// counts every WebGPU device supports.
 pub const DEFAULT_SAMPLES: u32 = 4;
 pub const SUPPORTED_SAMPLES: [u32; 2] = [1, 4];
+/// The sample count that suits a device: 4× MSAA on a GPU; none on a
+/// software rasteriser, where 4× takes about 1.7–2.5× the time of 1× to
+/// draw a 1280×720 frame (lavapipe, 2 cores), for 0.3 % of its pixels
+/// (the edges) changed by more than 24 levels.
+pub fn suggested_samples(gpu: &Gpu) -> u32 {
+    if gpu.is_software() {
+        1
+    } else {
+        DEFAULT_SAMPLES
+    }
+}
+
 /// Depth format of every target.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Colour format of the off-screen target (sRGB: the PNG holds sRGB bytes).

@@ -6,6 +6,8 @@
 //! [`Interpolation`] gives the displacement u and the derivatives ∂u/∂a,
 //! ∂u/∂b along the same parameters, so the GPU can deform the tangents with
 //! the mode and light the deformed surface exactly (to first order).
+//! Chunks of the index lists carry a [`Layer`], so that sleepers and the
+//! support spring glyphs are switched per frame by skipping draw ranges.
 
 use std::ops::Range;
 
@@ -17,6 +19,7 @@ use crate::solver::track::RailLayout;
 
 use super::rails::add_rails;
 use super::solid_faces::add_wheelset;
+use super::springs::add_springs;
 
 /// What a vertex is, for its colour: modal surfaces take the colour map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +31,26 @@ pub enum SurfaceKind {
     Sleeper = 1,
     /// The ground plane.
     Ground = 2,
+    /// Support spring glyphs: deformed with the rail they hang from, in
+    /// their own colour so they read as springs, not as rail.
+    Spring = 3,
+}
+
+/// A switchable layer of the scene: chunks carry one, and a frame draws or
+/// skips their index ranges (`FrameSettings::show_sleepers`, `show_springs`)
+/// without touching the buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    /// Wheelset, rails, ground: always drawn.
+    Always,
+    /// Sleepers one rail pad below the rail feet.
+    Sleepers,
+    /// The same sleepers lowered by [`SPRING_ROOM`], drawn instead of
+    /// [`Layer::Sleepers`] when the springs are shown so that the coils have
+    /// room to be seen.
+    SprungSleepers,
+    /// The sleeper support spring glyphs and their posts.
+    Springs,
 }
 
 /// Per-vertex static data, as the vertex shader reads it (buffer slot 0).
@@ -70,11 +93,40 @@ pub enum Interpolation {
     /// each with its first DOF (ux, uy, uz follow), shape value and the
     /// shape derivatives along the face parameters a, b.
     Solid { first_dofs: [usize; 8], count: usize, n: [f64; 8], dn_a: [f64; 8], dn_b: [f64; 8] },
-    /// A point of a rail cross-section on its beam element (nodes with first
-    /// DOFs `first_dofs`, length `length`, along +x) at ξ ∈ [0, 1]. The
-    /// section moves rigidly: u + θ × r, with `offset` r from the beam axis
-    /// and `offset_a` = ∂r/∂a along the outline; b is x itself.
-    Beam { first_dofs: [usize; 2], length: f64, xi: f64, offset: DVec3, offset_a: DVec3 },
+    /// A point of a rail's surface: the section point `point`, with
+    /// `offset_a` = ∂r/∂a along the outline; b is x itself.
+    Beam { point: SectionPoint, offset_a: DVec3 },
+    /// A point of a spring glyph, between its end on a rail (`anchor`,
+    /// carried by the rail section) and its fixed end: u = w u_anchor with
+    /// the weight w falling linearly from 1 to 0 along the glyph, so the coil
+    /// stretches and compresses with the rail; `weight_a` = ∂w/∂a along the
+    /// coil's wire, and the weight is constant round the wire (∂w/∂b = 0).
+    Glyph { anchor: SectionPoint, weight: f64, weight_a: f64 },
+}
+
+/// A point carried rigidly by a rail cross-section: on the beam element
+/// with nodes' first DOFs `first_dofs` and length `length` (along +x), at
+/// ξ ∈ [0, 1], at `offset` r from the beam axis. It moves by u + θ × r.
+#[derive(Clone, Copy, Debug)]
+pub struct SectionPoint {
+    pub first_dofs: [usize; 2],
+    pub length: f64,
+    pub xi: f64,
+    pub offset: DVec3,
+}
+
+impl SectionPoint {
+    /// The section's interpolated motion at this point's ξ.
+    fn section_motion(&self, dofs: &[f64]) -> SectionMotion {
+        let node = |i: usize| -> [f64; 6] { std::array::from_fn(|k| dofs[self.first_dofs[i] + k]) };
+        beam_section_motion(node(0), node(1), self.length, self.xi)
+    }
+
+    /// Displacement u + θ × r of the point from a real DOF vector.
+    pub fn displacement(&self, dofs: &[f64]) -> DVec3 {
+        let section = self.section_motion(dofs);
+        section.u + section.theta.cross(self.offset)
+    }
 }
 
 impl Interpolation {
@@ -93,14 +145,17 @@ impl Interpolation {
                 }
                 out
             }
-            Interpolation::Beam { first_dofs, length, xi, offset, offset_a } => {
-                let node = |i: usize| -> [f64; 6] { std::array::from_fn(|k| dofs[first_dofs[i] + k]) };
-                let section = beam_section_motion(node(0), node(1), *length, *xi);
+            Interpolation::Beam { point, offset_a } => {
+                let section = point.section_motion(dofs);
                 LocalDisplacement {
-                    u: section.u + section.theta.cross(*offset),
+                    u: section.u + section.theta.cross(point.offset),
                     du_a: section.theta.cross(*offset_a),
-                    du_b: section.du_dx + section.dtheta_dx.cross(*offset),
+                    du_b: section.du_dx + section.dtheta_dx.cross(point.offset),
                 }
+            }
+            Interpolation::Glyph { anchor, weight, weight_a } => {
+                let end = anchor.displacement(dofs);
+                LocalDisplacement { u: *weight * end, du_a: *weight_a * end, du_b: DVec3::ZERO }
             }
         }
     }
@@ -183,22 +238,25 @@ pub struct SceneGeometry {
     /// Line list of the undeformed feature edges (element edges of the
     /// wheelset surface, profile creases along the rails).
     pub edges: Vec<u32>,
-    /// Parts of the index lists with their undeformed bounds, so that a
-    /// frame draws only what its camera can see.
+    /// Parts of the index lists with their undeformed bounds and layer, so
+    /// that a frame draws only what its camera can see and its layers show.
     pub chunks: Vec<Chunk>,
+    /// The sleeper support spring glyphs (drawn in [`Layer::Springs`]).
+    pub springs: Vec<SpringGlyph>,
     pub landmarks: Landmarks,
     /// DOF count of the model the interpolation refers to.
     pub ndof: usize,
 }
 
-/// A contiguous run of triangles and ghost edges and the box that holds
-/// their undeformed vertices.
+/// A contiguous run of triangles and ghost edges of one layer and the box
+/// that holds their undeformed vertices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Chunk {
     pub triangles: Range<u32>,
     pub edges: Range<u32>,
     pub low: Vec3,
     pub high: Vec3,
+    pub layer: Layer,
 }
 
 /// Where a chunk's indices start (from [`SceneGeometry::begin_chunk`]).
@@ -206,6 +264,45 @@ pub struct Chunk {
 pub(super) struct ChunkStart {
     triangles: u32,
     edges: u32,
+    layer: Layer,
+}
+
+/// Which way a support spring acts (global axis, as the model's ground springs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpringDirection {
+    /// k_V along z, between the rail foot and the sleeper top.
+    Vertical,
+    /// k_L along y, between the foot's field side and a post on the sleeper.
+    Lateral,
+}
+
+/// One spring glyph: a coil between a point carried by a rail and a fixed
+/// point, its vertices ring by ring from the rail end to the fixed end.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpringGlyph {
+    pub direction: SpringDirection,
+    /// Index of the rail in `Model::rails`.
+    pub rail: usize,
+    /// x of the sleeper support, m.
+    pub x: f64,
+    /// The coil's axis ends, undeformed, m.
+    pub rail_end: DVec3,
+    pub fixed_end: DVec3,
+    /// The coil's vertices, `ring` per cross-section of the wire.
+    pub vertices: Range<u32>,
+    pub ring: u32,
+}
+
+impl SpringGlyph {
+    /// The wire's first cross-section, at the rail end (moves with the rail).
+    pub fn rail_end_vertices(&self) -> Range<u32> {
+        self.vertices.start..self.vertices.start + self.ring
+    }
+
+    /// The wire's last cross-section, at the fixed end (does not move).
+    pub fn fixed_end_vertices(&self) -> Range<u32> {
+        self.vertices.end - self.ring..self.vertices.end
+    }
 }
 
 /// Sleeper block size not given by the scenario: a standard concrete
@@ -214,32 +311,52 @@ const SLEEPER_LENGTH: f64 = 2.6;
 const SLEEPER_DEPTH: f64 = 0.2;
 /// Rail pad between rail foot and sleeper, m (drawn gap).
 const PAD_THICKNESS: f64 = 0.01;
+/// How much lower the sleepers are drawn when the spring glyphs are shown,
+/// m: the pad gap alone is too thin for a coil to read as one. Like the
+/// sleeper blocks themselves this is drawing only; the model's springs tie
+/// the rail to the ground.
+pub const SPRING_ROOM: f64 = 0.08;
 
 impl SceneGeometry {
-    /// The wheelset surface, both rails over their full length, sleepers and ground.
-    pub fn new(model: &Model) -> SceneGeometry {
-        let mut geometry = SceneGeometry {
+    /// No surfaces yet, for a model of `ndof` DOFs.
+    pub(super) fn empty(landmarks: Landmarks, ndof: usize) -> SceneGeometry {
+        SceneGeometry {
             vertices: Vec::new(),
             interpolation: Vec::new(),
             triangles: Vec::new(),
             edges: Vec::new(),
             chunks: Vec::new(),
-            landmarks: landmarks(model),
-            ndof: model.ndof,
-        };
-        let start = geometry.begin_chunk();
+            springs: Vec::new(),
+            landmarks,
+            ndof,
+        }
+    }
+
+    /// The wheelset surface, both rails over their full length, sleepers,
+    /// ground, and the support springs with the sleepers lowered for them.
+    pub fn new(model: &Model) -> SceneGeometry {
+        let mut geometry = SceneGeometry::empty(landmarks(model), model.ndof);
+        let start = geometry.begin_chunk(Layer::Always);
         add_wheelset(&mut geometry, model);
         geometry.end_chunk(start);
         add_rails(&mut geometry, model);
-        let start = geometry.begin_chunk();
-        add_sleepers_and_ground(&mut geometry, model);
+        let top = sleeper_top(model);
+        let start = geometry.begin_chunk(Layer::Sleepers);
+        add_sleepers(&mut geometry, model, top);
         geometry.end_chunk(start);
+        let start = geometry.begin_chunk(Layer::Always);
+        add_ground(&mut geometry, model);
+        geometry.end_chunk(start);
+        let start = geometry.begin_chunk(Layer::SprungSleepers);
+        add_sleepers(&mut geometry, model, top - SPRING_ROOM);
+        geometry.end_chunk(start);
+        add_springs(&mut geometry, model, top - SPRING_ROOM);
         geometry
     }
 
-    /// Marks the start of a chunk at the current ends of the index lists.
-    pub(super) fn begin_chunk(&self) -> ChunkStart {
-        ChunkStart { triangles: self.triangles.len() as u32, edges: self.edges.len() as u32 }
+    /// Marks the start of a chunk of `layer` at the current ends of the index lists.
+    pub(super) fn begin_chunk(&self, layer: Layer) -> ChunkStart {
+        ChunkStart { triangles: self.triangles.len() as u32, edges: self.edges.len() as u32, layer }
     }
 
     /// Closes the chunk begun at `start` (if it has any indices) with the
@@ -253,7 +370,7 @@ impl SceneGeometry {
             (lo.min(p), hi.max(p))
         });
         if low.cmple(high).all() {
-            self.chunks.push(Chunk { triangles, edges, low, high });
+            self.chunks.push(Chunk { triangles, edges, low, high, layer: start.layer });
         }
     }
 
@@ -278,7 +395,7 @@ impl SceneGeometry {
     }
 
     /// Static axis-aligned box (flat-shaded, one quad per face).
-    fn push_box(&mut self, low: DVec3, high: DVec3, surface: SurfaceKind) {
+    pub(super) fn push_box(&mut self, low: DVec3, high: DVec3, surface: SurfaceKind) {
         let size = high - low;
         // Each face: a corner and two edge vectors whose cross product points outward.
         let faces = [
@@ -369,18 +486,22 @@ fn sleeper_top(model: &Model) -> f64 {
         - PAD_THICKNESS
 }
 
-/// One sleeper block under both rails at every support, and the ground
-/// (ballast) plane that they sit in.
-fn add_sleepers_and_ground(geometry: &mut SceneGeometry, model: &Model) {
+/// One sleeper block under both rails at every support, its top at `top`.
+fn add_sleepers(geometry: &mut SceneGeometry, model: &Model, top: f64) {
     let track = &model.scenario.track;
     let layout = RailLayout::new(&model.scenario);
-    let top = sleeper_top(model);
     let yc = geometry.landmarks.track_centre_y;
     for support in &layout.supports {
         let half = DVec3::new(track.sleeper_width / 2.0, SLEEPER_LENGTH / 2.0, 0.0);
         let centre = DVec3::new(support.x, yc, top);
         geometry.push_box(centre - half - DVec3::Z * SLEEPER_DEPTH, centre + half, SurfaceKind::Sleeper);
     }
+}
+
+/// The ground (ballast) plane that the sleepers sit in.
+fn add_ground(geometry: &mut SceneGeometry, model: &Model) {
+    let track = &model.scenario.track;
+    let yc = geometry.landmarks.track_centre_y;
     let margin = 2.0;
     let (length, width) = (track.rail_length + 2.0 * margin, 4.0 * SLEEPER_LENGTH);
     let corner = DVec3::new(-length / 2.0, yc - width / 2.0, geometry.landmarks.ground_z);

@@ -1,9 +1,10 @@
 //! GPU renderer of animated complex mode shapes (wgpu), on screen and off-screen.
 //!
 //! A [`ModeScene`] holds a model's drawable surface — the wheelset's solid
-//! boundary faces, both rails swept along their beams, sleepers and ground —
-//! and, per vertex, the Re and Im parts of a complex mode's displacement and
-//! of its surface derivatives. The [`Renderer`] animates
+//! boundary faces, both rails swept along their beams, sleepers, ground and
+//! the sleeper supports' springs as optional glyphs — and, per vertex, the
+//! Re and Im parts of a complex mode's displacement and of its surface
+//! derivatives. The [`Renderer`] animates
 //! u(θ) = s Re(φ e^{iθ}) in the vertex shader, so a frame costs one draw and
 //! no mesh rebuild, and lights the deformed surface through deformed
 //! tangents. The same pipelines draw into a window surface (a format and
@@ -37,9 +38,10 @@ mod rails;
 pub mod renderer;
 pub mod scene;
 mod solid_faces;
+mod springs;
 
 pub use camera::{Camera, OrbitCamera, View, ViewPreset};
-pub use export::{write_frames, ExportReport};
+pub use export::{write_frames, ExportReport, StageSeconds};
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ColourBy, FrameSettings, Renderer};
 pub use scene::ModeScene;

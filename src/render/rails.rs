@@ -11,7 +11,7 @@ use glam::{DVec2, DVec3};
 
 use crate::solver::model::{Model, Rail};
 
-use super::mesh::{Interpolation, SceneGeometry, SurfaceKind};
+use super::mesh::{Interpolation, Layer, SceneGeometry, SectionPoint, SurfaceKind};
 
 /// Section spacing by distance from the wheelset (|x| up to the first
 /// value, m): the spacing there, m. Beyond the last, `FAR_SPACING`.
@@ -128,7 +128,8 @@ fn add_rail(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, outline: &
         for &(k, tangent) in &ring {
             let offset = rail.frame.to_global(outline[k].p - rail.profile_centroid);
             let offset_a = rail.frame.to_global(tangent);
-            let interpolation = Interpolation::Beam { first_dofs, length, xi, offset, offset_a };
+            let interpolation =
+                Interpolation::Beam { point: SectionPoint { first_dofs, length, xi, offset }, offset_a };
             // Outward normal = outline tangent × x for a counter-clockwise outline.
             geometry.push(axis + offset, offset_a, DVec3::X, SurfaceKind::Modal, interpolation);
         }
@@ -150,7 +151,7 @@ fn add_rail(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, outline: &
             geometry.edges.extend([r + j, r + (j + 1) % count]);
         }
     };
-    let mut chunk = geometry.begin_chunk();
+    let mut chunk = geometry.begin_chunk(Layer::Always);
     let mut chunk_x = ring_x[0];
     end_outline(geometry, rings[0]);
     for (p, pair) in rings.windows(2).enumerate() {
@@ -169,7 +170,7 @@ fn add_rail(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, outline: &
         }
         if last || ring_x[p + 1] - chunk_x >= RAIL_CHUNK_LENGTH {
             geometry.end_chunk(chunk);
-            chunk = geometry.begin_chunk();
+            chunk = geometry.begin_chunk(Layer::Always);
             chunk_x = ring_x[p + 1];
         }
     }

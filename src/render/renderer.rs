@@ -12,7 +12,7 @@ use wgpu::util::DeviceExt;
 use super::camera::{Camera, View, ViewPreset};
 use super::frame::{check_samples, OffscreenTarget, TargetViews, DEFAULT_SAMPLES, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use super::gpu::{Gpu, RenderError};
-use super::mesh::{Chunk, ModalVertex, StaticVertex};
+use super::mesh::{Chunk, Layer, ModalVertex, StaticVertex};
 use super::scene::ModeScene;
 
 /// What the modal surfaces are coloured by.
@@ -44,6 +44,11 @@ pub struct FrameSettings {
     pub ghost: bool,
     /// Draw the colour bar (0 at the bottom to the largest |u| at the top).
     pub colour_bar: bool,
+    /// Draw the sleeper blocks.
+    pub show_sleepers: bool,
+    /// Draw the sleeper supports' springs as coils, moving with the rails;
+    /// the sleepers are then drawn lower, to make room for them.
+    pub show_springs: bool,
     /// Background, sRGB components in [0, 1].
     pub background: [f64; 3],
     /// An sRGB image (straight alpha) drawn pixel for pixel over the frame's
@@ -64,6 +69,8 @@ impl Default for FrameSettings {
             colour: ColourBy::Displacement,
             ghost: true,
             colour_bar: true,
+            show_sleepers: true,
+            show_springs: false,
             background: [0.93, 0.94, 0.96],
             overlay: None,
         }
@@ -91,6 +98,16 @@ impl FrameSettings {
     /// The camera of this frame.
     pub fn camera(&self, scene: &ModeScene) -> Camera {
         self.view.camera(scene.landmarks())
+    }
+
+    /// Whether this frame draws the chunks of `layer`.
+    pub fn shows(&self, layer: Layer) -> bool {
+        match layer {
+            Layer::Always => true,
+            Layer::Sleepers => self.show_sleepers && !self.show_springs,
+            Layer::SprungSleepers => self.show_sleepers && self.show_springs,
+            Layer::Springs => self.show_springs,
+        }
     }
 }
 
@@ -357,8 +374,9 @@ impl Renderer {
         // Chunks hold undeformed bounds; the drawn shape is within the peak displacement of them.
         let margin = (scene.peak_displacement() * scale.abs()) as f32;
         let chunks = &scene.geometry().chunks;
-        let triangles = visible_ranges(chunks, &view_proj, margin, |c| c.triangles.clone());
-        let edges = visible_ranges(chunks, &view_proj, margin, |c| c.edges.clone());
+        let shown: Vec<&Chunk> = chunks.iter().filter(|c| settings.shows(c.layer)).collect();
+        let triangles = visible_ranges(&shown, &view_proj, margin, |c| c.triangles.clone());
+        let edges = visible_ranges(&shown, &view_proj, margin, |c| c.edges.clone());
         let buffers = self.buffers.as_ref().expect("upload leaves the scene's buffers");
         // The clear colour is written as given: linear light for an sRGB target.
         let [r, g, b] = settings.background.map(|c| if self.format.is_srgb() { srgb_to_linear(c) } else { c });
@@ -579,7 +597,7 @@ fn scene_buffers(gpu: &Gpu, scene: &ModeScene) -> Result<SceneBuffers, RenderErr
 /// Index ranges of the chunks that may be in view (their bounds grown by
 /// `margin`), adjacent ranges merged into one draw.
 fn visible_ranges(
-    chunks: &[Chunk],
+    chunks: &[&Chunk],
     view_proj: &Mat4,
     margin: f32,
     range: impl Fn(&Chunk) -> Range<u32>,
@@ -675,12 +693,14 @@ mod tests {
             edges: 0..0,
             low: c - unit,
             high: c + unit,
+            layer: Layer::Always,
         });
         let mut chunks = chunks.to_vec();
         for (k, c) in chunks.iter_mut().enumerate() {
             c.triangles = (3 * k as u32)..(3 * k as u32 + 3);
         }
         // The middle chunk is culled, so the other two cannot merge.
+        let chunks: Vec<&Chunk> = chunks.iter().collect();
         assert_eq!(visible_ranges(&chunks, &vp, 0.0, |c| c.triangles.clone()), vec![0..3, 6..9]);
         // A margin large enough brings it back and all three merge.
         assert_eq!(visible_ranges(&chunks, &vp, 30.0, |c| c.triangles.clone()), vec![0..9]);

@@ -600,6 +600,10 @@ impl ViewerApp {
             ui.checkbox(&mut d.ghost, "ghost");
             ui.checkbox(&mut d.growth, "growth e^σt");
         });
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut d.sleepers, "sleepers");
+            ui.checkbox(&mut d.springs, "springs").on_hover_text("the sleeper supports' springs, stretched by the mode");
+        });
         ui.add(egui::Slider::new(&mut d.speed, 0.05..=3.0).logarithmic(true).text("cycles/s"));
         ui.add(egui::Slider::new(&mut d.amplitude, 0.05..=20.0).logarithmic(true).text("amplitude ×"));
         let period = if d.growth { GROWTH_CYCLES } else { 1.0 } * std::f64::consts::TAU;

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use eframe::egui;
 use eframe::egui_wgpu;
 
-use crate::render::frame::OFFSCREEN_FORMAT;
+use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
 use crate::render::{ColourBy, FrameSettings, Gpu, ModeScene, OrbitCamera, RenderError, Renderer, View, ViewPreset};
 
 use super::live::Structure;
@@ -23,6 +23,9 @@ pub struct Display {
     /// Phase θ, radians.
     pub theta: f64,
     pub ghost: bool,
+    pub sleepers: bool,
+    /// The sleeper supports' springs as coils (drawn only, like the sleepers).
+    pub springs: bool,
     pub colour: ColourBy,
     /// Show the growth e^{σt} of an unstable mode over `GROWTH_CYCLES`.
     pub growth: bool,
@@ -36,6 +39,8 @@ impl Default for Display {
             amplitude: 1.0,
             theta: 0.0,
             ghost: true,
+            sleepers: true,
+            springs: false,
             colour: ColourBy::Displacement,
             growth: false,
         }
@@ -63,8 +68,8 @@ pub struct ModeView {
 }
 
 impl ModeView {
-    /// A renderer on eframe's own device. Software adapters draw without
-    /// MSAA (4× costs about 2.3× the frame time there).
+    /// A renderer on eframe's own device, with the sample count that suits
+    /// it (`frame::suggested_samples`: no MSAA on a software adapter).
     pub fn new(render_state: &egui_wgpu::RenderState) -> Result<ModeView, RenderError> {
         let gpu = Gpu {
             instance: render_state.instance.clone(),
@@ -72,8 +77,8 @@ impl ModeView {
             device: render_state.device.clone(),
             queue: render_state.queue.clone(),
         };
-        let software = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
-        let renderer = Renderer::new(gpu, OFFSCREEN_FORMAT, if software { 1 } else { 4 })?;
+        let samples = suggested_samples(&gpu);
+        let renderer = Renderer::new(gpu, OFFSCREEN_FORMAT, samples)?;
         Ok(ModeView {
             renderer,
             render_state: render_state.clone(),
@@ -134,6 +139,8 @@ impl ModeView {
             height,
             colour: display.colour,
             ghost: display.ghost,
+            show_sleepers: display.sleepers,
+            show_springs: display.springs,
             ..Default::default()
         })
     }
