@@ -6,8 +6,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::modes::print_model;
-use super::solve::band_for;
-use super::ScenarioArgs;
+use super::{BandArgs, ScenarioArgs};
 use crate::export::vtu::export_vtu;
 use crate::output::check_writable;
 use crate::solver::analysis::{Analysis, Shapes};
@@ -19,12 +18,8 @@ use crate::solver::timings::Timings;
 pub struct ExportVtuArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Frequency band of the exported modes, Hz, as MIN:MAX.
-    #[arg(long, default_value = "20:1200")]
-    pub band: String,
-    /// A mode is unstable when its effective damping ratio is below this.
-    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
-    pub zeta: f64,
+    #[command(flatten)]
+    pub band: BandArgs,
     /// Which modes of the band get a file.
     #[arg(long, value_enum, default_value_t = ModeChoice::Unstable)]
     pub modes: ModeChoice,
@@ -41,7 +36,7 @@ pub enum ModeChoice {
 
 pub fn run(args: &ExportVtuArgs) -> Result<(), String> {
     let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &scenario)?;
+    let band = args.band.checked(&scenario)?;
     // The output is checked before the solve, not after a minute of work.
     let out = &args.out;
     if out.read_dir().is_ok_and(|mut entries| entries.next().is_some()) {
@@ -54,14 +49,14 @@ pub fn run(args: &ExportVtuArgs) -> Result<(), String> {
     print_model(&analysis.model);
     let parameters = SolveParameters::from_scenario(&scenario);
     let shapes = match args.modes {
-        ModeChoice::Unstable => Shapes::Unstable(args.zeta),
+        ModeChoice::Unstable => Shapes::Unstable(args.band.zeta),
         ModeChoice::All => Shapes::All,
     };
     let solution = analysis.solve(&parameters, band, shapes, &mut Timings::default()).map_err(|e| e.to_string())?;
     let written = export_vtu(&analysis.model, &solution.modes, &parameters, out).map_err(|e| e.to_string())?;
     let total = solution.eigenvalues.len();
     let which = match args.modes {
-        ModeChoice::Unstable => format!("the {} unstable (zeta < {}) of the {total}", written.modes.len(), args.zeta),
+        ModeChoice::Unstable => format!("the {} unstable (zeta < {}) of the {total}", written.modes.len(), args.band.zeta),
         ModeChoice::All => format!("all {total}"),
     };
     say!(

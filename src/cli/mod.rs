@@ -46,6 +46,30 @@ pub struct ScenarioArgs {
     pub overrides: Vec<String>,
 }
 
+/// The frequency band of the reported modes and the instability threshold,
+/// for every command that reports complex modes.
+#[derive(Args, Debug, Clone)]
+pub struct BandArgs {
+    /// Frequency band of the reported modes, Hz, as MIN:MAX.
+    #[arg(long, default_value = "20:1200")]
+    pub band: String,
+    /// A mode is unstable when its effective damping ratio is below this.
+    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
+    pub zeta: f64,
+}
+
+impl BandArgs {
+    /// The band as (MIN, MAX) Hz.
+    pub fn parse(&self) -> Result<(f64, f64), String> {
+        solve::parse_band(&self.band)
+    }
+
+    /// The band, checked against the scenario's normal-mode cutoff.
+    pub fn checked(&self, scenario: &crate::solver::scenario::Scenario) -> Result<(f64, f64), String> {
+        solve::band_for(&self.band, scenario)
+    }
+}
+
 /// Prints a line to stdout. A closed pipe (`railmodes modes ... | head`)
 /// ends the program quietly instead of panicking as `println!` would.
 macro_rules! say {

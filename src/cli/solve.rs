@@ -7,7 +7,7 @@ use std::path::Path;
 use clap::{Args, ValueEnum};
 
 use super::modes::print_model;
-use super::ScenarioArgs;
+use super::{BandArgs, ScenarioArgs};
 use crate::export::{export_matrices, export_reduced_system, solution_csv, solution_json};
 use crate::output::check_writable;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
@@ -19,12 +19,8 @@ use crate::solver::timings::Timings;
 pub struct SolveArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Frequency band of the reported modes, Hz, as MIN:MAX.
-    #[arg(long, default_value = "20:1200")]
-    pub band: String,
-    /// A mode is unstable when its effective damping ratio is below this.
-    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
-    pub zeta: f64,
+    #[command(flatten)]
+    pub band: BandArgs,
     /// Which modes get complex shapes, energy shares and normal force
     /// fluctuations (one dense LU of the projected pencil each).
     #[arg(long, value_enum, default_value_t = ShapeChoice::Unstable)]
@@ -78,7 +74,7 @@ pub(super) fn band_for(text: &str, scenario: &Scenario) -> Result<(f64, f64), St
 pub fn run(args: &SolveArgs) -> Result<(), String> {
     let mut timings = Timings::default();
     let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &scenario)?;
+    let band = args.band.checked(&scenario)?;
     // Output paths are checked before the solve, not after a minute of work.
     for path in [&args.json, &args.csv].into_iter().flatten() {
         check_writable(Path::new(path)).map_err(|e| e.to_string())?;
@@ -88,18 +84,18 @@ pub fn run(args: &SolveArgs) -> Result<(), String> {
     let parameters = SolveParameters::from_scenario(&scenario);
     let shapes = match args.shapes {
         ShapeChoice::None => Shapes::None,
-        ShapeChoice::Unstable => Shapes::Unstable(args.zeta),
+        ShapeChoice::Unstable => Shapes::Unstable(args.band.zeta),
         ShapeChoice::All => Shapes::All,
     };
     let solution = analysis.solve(&parameters, band, shapes, &mut timings).map_err(|e| e.to_string())?;
-    print_solution(&analysis, &solution, args.zeta);
+    print_solution(&analysis, &solution, args.band.zeta);
 
     if let Some(path) = &args.json {
-        timings.time("json", || solution_json(Path::new(path), &analysis, &solution, args.zeta)).map_err(|e| e.to_string())?;
+        timings.time("json", || solution_json(Path::new(path), &analysis, &solution, args.band.zeta)).map_err(|e| e.to_string())?;
         say!("wrote {path}");
     }
     if let Some(path) = &args.csv {
-        solution_csv(Path::new(path), &solution, args.zeta).map_err(|e| e.to_string())?;
+        solution_csv(Path::new(path), &solution, args.band.zeta).map_err(|e| e.to_string())?;
         say!("wrote {path}");
     }
     if let Some(dir) = &args.export_matrices {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser};
 
-use super::solve::parse_band;
+use super::BandArgs;
 
 #[derive(Args, Debug)]
 pub struct ViewArgs {
@@ -14,12 +14,8 @@ pub struct ViewArgs {
     /// Override a scenario value by its dotted key (repeatable), as for `solve`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
-    /// Frequency band of the mode table, Hz, as MIN:MAX.
-    #[arg(long, default_value = "20:1200")]
-    pub band: String,
-    /// A mode is unstable when its effective damping ratio is below this.
-    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
-    pub zeta: f64,
+    #[command(flatten)]
+    pub band: BandArgs,
     /// Start in presentation mode (large fonts, panels hidden).
     #[arg(long)]
     pub presentation: bool,
@@ -50,7 +46,7 @@ impl ViewArgs {
 }
 
 pub fn run(args: &ViewArgs) -> Result<(), String> {
-    let band = parse_band(&args.band)?;
+    let band = args.band.parse()?;
     #[cfg(feature = "viewer")]
     {
         use crate::viewer::{Benchmark, ViewerOptions};
@@ -58,7 +54,7 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
             scenario_path: args.scenario.clone(),
             overrides: args.overrides.clone(),
             band,
-            zeta: args.zeta,
+            zeta: args.band.zeta,
             presentation: args.presentation,
             teaching: args.teaching,
             benchmark: args.benchmark.clone().map(|screenshot| Benchmark { screenshot, frames: args.benchmark_frames }),
