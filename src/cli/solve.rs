@@ -22,7 +22,7 @@ pub struct SolveArgs {
     #[command(flatten)]
     pub band: BandArgs,
     /// Which modes get complex shapes, energy shares and normal force
-    /// fluctuations (one dense LU of the projected pencil each).
+    /// fluctuations (each an expansion of its modal vector to every DOF).
     #[arg(long, value_enum, default_value_t = ShapeChoice::Unstable)]
     pub shapes: ShapeChoice,
     /// Write the solution (modes, shapes on the model's DOFs, geometry) as JSON.
