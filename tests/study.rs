@@ -1,7 +1,8 @@
-//! `railmodes sweep` and `railmodes merge` on a coarse curved-track model:
-//! a sweep's rows against single `solve` runs at the same parameters, the
-//! table read back, shards merged against the whole sweep, an interrupted
-//! sweep's table, and bad `--vary` arguments.
+//! `railmodes sweep`, `merge` and `threshold` on a coarse curved-track
+//! model: a sweep's rows against single `solve` runs at the same
+//! parameters, the table read back, shards merged (table and plots) against
+//! the whole sweep, an interrupted sweep's table, bad `--vary` arguments,
+//! and thresholds confirmed by independent `solve` runs on either side.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -135,10 +136,16 @@ fn sweep_rows_equal_single_solves_and_merged_shards_equal_the_sweep() {
         shards.push(out.join(format!("modes-shard-{k}-of-2.csv")));
     }
     let merged = dir.join("merged.csv");
+    let plots = dir.join("merged-plots");
     let mut args = vec!["merge"];
     args.extend(shards.iter().rev().map(|p| p.to_str().unwrap()));
-    args.extend(["--out", merged.to_str().unwrap()]);
+    args.extend(["--out", merged.to_str().unwrap(), "--plots", plots.to_str().unwrap(), "--band", BAND, "--name", "curved-r300"]);
     succeeds(&args);
+    // The same plots as the unsharded sweep's, to the byte.
+    for png in ["zeta-vs-frequency.png", "zeta-vs-friction.mu-001.png", "zeta-vs-friction.mu-002.png"] {
+        let (ours, sweep) = (std::fs::read(plots.join(png)).unwrap(), std::fs::read(out.join(png)).unwrap());
+        assert!(ours == sweep, "{png}: merge --plots differs from the sweep's plot");
+    }
     let merged = Table::read(&merged).unwrap();
     assert_eq!(merged.rows.len(), table.rows.len());
     for (m, t) in merged.rows.iter().zip(&table.rows) {
@@ -251,4 +258,82 @@ fn ctrl_c_leaves_a_valid_table_of_the_finished_sets() {
         assert_eq!(modes, (0..modes.len()).collect::<Vec<_>>(), "set {c}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The most negative ζ of a `solve` run (the binary, on its own model) of
+/// `scenario` with `sets`, and that mode's frequency.
+fn solve_most_unstable(dir: &Path, scenario: &str, sets: &[String]) -> (f64, f64) {
+    let csv = dir.join(format!("solve-{}.csv", sets.join("-").replace(['=', '.'], "_")));
+    let mut args = vec!["solve", "--scenario", scenario, "--shapes", "none", "--csv", csv.to_str().unwrap()];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    succeeds(&coarse(&args));
+    solve_csv(&csv).into_iter().map(|m| (m.1, m.0)).min_by(|x, y| x.0.total_cmp(&y.0)).unwrap()
+}
+
+/// The value after `label` in the threshold's output.
+fn value_after(stdout: &str, label: &str) -> String {
+    let rest = &stdout[stdout.find(label).unwrap_or_else(|| panic!("no `{label}` in {stdout}")) + label.len()..];
+    rest.split([' ', ',', '(']).next().unwrap().to_string()
+}
+
+const DAMPED: &str = "assets/curved-r300-damped.toml";
+
+/// The threshold's bracket for μ (curved, no damping) and for the vertical
+/// sleeper damper C_V (damped curve with C_L = 0, μ 0.4; unstable at the
+/// lower end) is confirmed by two independent `solve` runs at its ends:
+/// stable at one (no ζ below −0.001 in the band), unstable at the other,
+/// with the most unstable mode the threshold reports. Both keys reuse one
+/// set of normal modes.
+#[test]
+fn threshold_brackets_are_confirmed_by_independent_solves() {
+    let dir = scratch("threshold");
+    let cases = [
+        (CURVED, &[][..], "mu", "0:0.8", "0.005"),
+        (DAMPED, &["sleeper.c_l=0"][..], "sleeper.c_v", "0:14500", "200"),
+    ];
+    for (scenario, base, param, range, tolerance) in cases {
+        let mut args = vec!["threshold", "--scenario", scenario, "--param", param, "--range", range, "--tolerance", tolerance];
+        for set in base {
+            args.extend(["--set", set]);
+        }
+        let stdout = succeeds(&coarse(&args));
+        assert!(stdout.contains(" 1 normal-mode solves") && stdout.contains("one set of normal modes"), "{stdout}");
+        let (stable, unstable) = (value_after(&stdout, "stable at "), value_after(&stdout, "unstable at "));
+        let (a, b): (f64, f64) = (stable.parse().unwrap(), unstable.parse().unwrap());
+        assert!(a != b && (a - b).abs() <= tolerance.parse::<f64>().unwrap(), "{stdout}");
+        let key = if param == "mu" { "friction.mu" } else { param };
+        let at = |value: &str| {
+            let mut sets: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+            sets.push(format!("{key}={value}"));
+            solve_most_unstable(&dir, scenario, &sets)
+        };
+        let (at_stable, at_unstable) = (at(&stable), at(&unstable));
+        println!("{param}: stable at {a} (solve: zeta {:.5}), unstable at {b} (solve: zeta {:.5} at {:.3} Hz)", at_stable.0, at_unstable.0, at_unstable.1);
+        assert!(at_stable.0 >= -0.001 && at_unstable.0 < -0.001, "{param}: {stdout}; solve: {at_stable:?} at {a}, {at_unstable:?} at {b}");
+        assert!(stdout.contains(&format!("f {:.3} Hz, zeta {:.5}", at_unstable.1, at_unstable.0)), "{stdout}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A threshold that cannot be bracketed, or asked badly, fails in one line
+/// that says why.
+#[test]
+fn threshold_without_a_crossing_names_both_ends() {
+    let cases: [(&[&str], &str); 4] = [
+        (&["--param", "mu", "--range", "0:0.01"], "--param friction.mu: stable at both ends of the interval: most negative zeta "),
+        (&["--param", "sleeper.k_v"], "--param sleeper.k_v needs --range LOW:HIGH"),
+        (&["--param", "sleeper.kv", "--range", "1:2"], "--param: unknown key `sleeper.kv`"),
+        (&["--param", "mu", "--range", "0.5:0.1"], "--range expects LOW:HIGH with LOW < HIGH"),
+    ];
+    for (extra, needle) in cases {
+        let mut args = coarse(&["threshold", "--scenario", CURVED]);
+        args.extend(extra);
+        let out = railmodes(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
 }

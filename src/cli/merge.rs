@@ -1,10 +1,14 @@
 //! `railmodes merge`: joins the tables of a sweep's shards
-//! (`sweep --shard K/N`) into one, in combination order.
+//! (`sweep --shard K/N`) into one, in combination order, and optionally
+//! draws the plots the unsharded sweep would have drawn.
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use super::solve::parse_band;
+use crate::output::create_dir;
+use crate::study::plot::{plot_all, PlotLabels};
 use crate::study::table::merge;
 
 #[derive(Args, Debug)]
@@ -16,13 +20,38 @@ pub struct MergeArgs {
     /// The merged table to write.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// Also write the sweep's plots of the merged table into DIR (created
+    /// if missing). The table does not record the sweep's band, threshold or
+    /// scenario name: give the sweep's --band, --zeta and --name for the
+    /// same plots.
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
+    /// Band of the plots, Hz, as MIN:MAX (the sweep's --band).
+    #[arg(long, default_value = "20:1200")]
+    pub band: String,
+    /// The instability threshold drawn in the plots (the sweep's --zeta).
+    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
+    pub zeta: f64,
+    /// Scenario name in the plot titles (the sweep scenario's `name`).
+    #[arg(long, default_value = "merged sweep")]
+    pub name: String,
 }
 
 pub fn run(args: &MergeArgs) -> Result<(), String> {
+    let band = parse_band(&args.band)?;
     let paths: Vec<&Path> = args.tables.iter().map(PathBuf::as_path).collect();
     let table = merge(&paths).map_err(|e| e.to_string())?;
     table.write(&args.out).map_err(|e| e.to_string())?;
     let sets = table.rows.windows(2).filter(|w| w[0].combination != w[1].combination).count() + usize::from(!table.rows.is_empty());
     say!("merged {} tables: {} parameter sets, {} rows -> {}", paths.len(), sets, table.rows.len(), args.out.display());
+    if let Some(dir) = &args.plots {
+        if table.rows.is_empty() {
+            return Err("--plots: the merged table has no rows to plot".into());
+        }
+        create_dir(dir).map_err(|e| e.to_string())?;
+        let labels = PlotLabels { scenario: args.name.clone(), band, zeta: args.zeta };
+        let written = plot_all(dir, &table, &labels).map_err(|e| e.to_string())?;
+        say!("plots: {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    }
     Ok(())
 }

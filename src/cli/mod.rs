@@ -19,9 +19,9 @@ pub enum Command {
     Modes(modes::ModesArgs),
     /// Complex eigenvalues with friction coupling (the paper's step 4), unstable modes first.
     Solve(solve::SolveArgs),
-    /// The friction coefficient at which the first mode in the band becomes unstable (bisection).
+    /// The value of a parameter (μ by default) at which the first mode in the band becomes unstable (bisection).
     Threshold(threshold::ThresholdArgs),
-    /// Regenerate the comparison with the paper's section 3 as a markdown report.
+    /// Regenerate the comparison with the paper's section 3: a markdown report with plots.
     Paper(paper::PaperArgs),
     /// PNG frames (and a GIF) of one cycle of a complex mode, rendered off-screen.
     Export(export::ExportArgs),

@@ -1,29 +1,34 @@
-//! `railmodes threshold`: the friction coefficient at which the first mode in
-//! the band becomes unstable, by bisection.
+//! `railmodes threshold`: the value of a scenario key at which the first
+//! mode in the band becomes unstable, by bisection (`study::threshold`).
 
 use clap::Args;
 
-use super::solve::{band_for, parse_band};
+use super::solve::band_for;
 use super::ScenarioArgs;
-use crate::solver::analysis::Analysis;
-use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
-use crate::solver::threshold::bisect;
-use crate::solver::timings::Timings;
+use crate::solver::scenario::{Scenario, ScenarioError};
+use crate::study::analyses::Analyses;
+use crate::study::threshold::Search;
+use crate::study::vary::Role;
 
 #[derive(Args, Debug)]
 pub struct ThresholdArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// The parameter to bisect (only `mu`, the friction coefficient, for now).
+    /// The scenario key to bisect: `mu` or any numeric key `sweep --vary`
+    /// takes. Friction and damper keys reuse one set of normal modes (a
+    /// complex solve per step, seconds); any other key (stiffness, angle,
+    /// mesh, ...) builds a new model and solves new normal modes per step
+    /// (minutes on the full model).
     #[arg(long, default_value = "mu")]
     pub param: String,
-    /// Search interval as LOW:HIGH (stable at LOW, unstable at HIGH).
-    #[arg(long, default_value = "0:0.8")]
-    pub range: String,
-    /// Width of the final bracket.
-    #[arg(long, default_value_t = 1e-3)]
-    pub tolerance: f64,
+    /// Search interval LOW:HIGH; either end may be the stable one (both are
+    /// solved first). Default 0:0.8 for mu; required for any other key.
+    #[arg(long, value_name = "LOW:HIGH")]
+    pub range: Option<String>,
+    /// Width of the final bracket, in the key's units [default: 1/1000 of
+    /// the range].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Frequency band, Hz, as MIN:MAX.
     #[arg(long, default_value = "20:1200")]
     pub band: String,
@@ -32,31 +37,59 @@ pub struct ThresholdArgs {
     pub zeta: f64,
 }
 
+/// `LOW:HIGH`, two finite numbers with LOW < HIGH.
+fn parse_range(text: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("--range expects LOW:HIGH with LOW < HIGH, got `{text}`");
+    let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (lo.trim().parse().map_err(|_| bad())?, hi.trim().parse().map_err(|_| bad())?);
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
 pub fn run(args: &ThresholdArgs) -> Result<(), String> {
-    if args.param != "mu" {
-        return Err(format!("--param `{}` is not supported; supported: mu", args.param));
+    let range = match (&args.range, args.param.as_str()) {
+        (Some(text), _) => parse_range(text)?,
+        (None, "mu" | "friction.mu") => (0.0, 0.8),
+        (None, key) => return Err(format!("--param {key} needs --range LOW:HIGH")),
+    };
+    let tolerance = args.tolerance.unwrap_or(1e-3 * (range.1 - range.0));
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(format!("--tolerance must be a positive number, got {tolerance}"));
     }
-    let range = parse_band(&args.range)
-        .map_err(|_| format!("--range expects LOW:HIGH with 0 <= LOW < HIGH, got `{}`", args.range))?;
-    if !(args.tolerance.is_finite() && args.tolerance > 0.0) {
-        return Err(format!("--tolerance must be a positive number, got {}", args.tolerance));
-    }
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &scenario)?;
-    let analysis = Analysis::run(&scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
-    let base = SolveParameters::from_scenario(&scenario);
-    let found = bisect(&analysis.stability, |mu| SolveParameters { mu, ..base }, range, band, args.zeta, args.tolerance)
-        .map_err(|e| e.to_string())?;
-    let m = &found.mode;
+    let path = &args.scenario.scenario;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() }.to_string())?;
+    let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides).map_err(|e| e.to_string())?;
+    let band = band_for(&args.band, &base)?;
+    let search = Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.zeta);
+    let cost = match search.role() {
+        Role::Solve => "one set of normal modes, a complex solve per step",
+        Role::Structural => "a structural key: new normal modes per step",
+    };
+    say!("bisecting {} in {}:{} to {tolerance:e} ({cost}) ...", search.key, range.0, range.1);
+    // One analysis kept: a structural key never returns to a value.
+    let found = search.find(range, tolerance, &mut Analyses::new(1)).map_err(|e| e.to_string())?;
+    let t = &found.threshold;
+    let m = &t.mode;
     say!(
-        "threshold mu_c in ({:.4}, {:.4}] ({} solves): first unstable mode {:.3} Hz, zeta {:.5} at mu = {:.4} (zeta < {})",
-        found.below,
-        found.above,
-        found.solves,
+        "threshold {} in {}: stable at {}, unstable at {} ({} complex solves, {} normal-mode solves)",
+        search.key,
+        t.interval(t.decimals()),
+        t.stable,
+        t.unstable,
+        t.solves,
+        found.normal_mode_solves
+    );
+    say!(
+        "first unstable mode at {} = {}: f {:.3} Hz, zeta {:.5} (< {}), wavelength {:.5} m",
+        search.key,
+        t.unstable,
         m.frequency_hz,
         m.damping_ratio,
-        found.above,
-        args.zeta
+        args.zeta,
+        m.wavelength
     );
     Ok(())
 }

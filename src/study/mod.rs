@@ -6,10 +6,14 @@
 //! Data flows `--vary` arguments ([`vary`]) → the grid of combinations,
 //! grouped by their structural values and optionally sharded ([`plan`]) →
 //! one `Analysis` per group and parallel complex solves ([`sweep`]) → the
-//! CSV table ([`table`]) with modes followed across steps ([`track`]).
+//! CSV table ([`table`]) with modes followed across steps ([`track`]) → the
+//! plots ([`plot`]). The threshold of one key ([`threshold`]) and the
+//! paper's studies share analyses by structure ([`analyses`]).
+pub mod analyses;
 pub mod plan;
 pub mod plot;
 pub mod sweep;
 pub mod table;
+pub mod threshold;
 pub mod track;
 pub mod vary;

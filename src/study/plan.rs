@@ -109,12 +109,8 @@ impl Plan {
             .try_fold(1usize, |n, v| n.checked_mul(v.values.len()).filter(|&n| n <= MAX_COMBINATIONS))
             .ok_or(PlanError::TooMany)?;
         let load = |extra: &[(usize, f64)]| -> Result<Scenario, PlanError> {
-            let mut all = overrides.to_vec();
-            all.extend(extra.iter().map(|&(v, x)| override_text(&variables[v].key, x)));
-            Scenario::from_toml_str(text, origin, &all).map_err(|e| match e {
-                ScenarioError::UnknownKey { key, valid } => PlanError::UnknownKey { key, valid },
-                other => PlanError::Scenario(other),
-            })
+            let values: Vec<(&str, f64)> = extra.iter().map(|&(v, x)| (variables[v].key.as_str(), x)).collect();
+            scenario_with(text, origin, overrides, &values)
         };
         // Each key and each of its values alone first, so that a bad value
         // is reported with the key it came from.
@@ -175,6 +171,17 @@ impl Plan {
         }
         Ok(Plan { variables, total, combinations, groups })
     }
+}
+
+/// The scenario of `text` (`origin` names it in errors) with the `--set`
+/// overrides, then each (key, value) pair set.
+pub fn scenario_with(text: &str, origin: &str, overrides: &[String], values: &[(&str, f64)]) -> Result<Scenario, PlanError> {
+    let mut all = overrides.to_vec();
+    all.extend(values.iter().map(|&(key, x)| override_text(key, x)));
+    Scenario::from_toml_str(text, origin, &all).map_err(|e| match e {
+        ScenarioError::UnknownKey { key, valid } => PlanError::UnknownKey { key, valid },
+        other => PlanError::Scenario(other),
+    })
 }
 
 /// `key=value` as `--set` reads it. Rust prints an f64 in its shortest

@@ -1,6 +1,7 @@
-//! The sweep's plots as PNG: ζ against f for every parameter set (the
-//! paper's "distribution of unstable frequencies", Figs. 7–11), and ζ
-//! against the last varied key with each tracked mode as a line. Drawn by
+//! The studies' plots as PNG: ζ against f for every parameter set (the
+//! paper's "distribution of unstable frequencies", Figs. 7–11, with its
+//! published results overlaid where given), and ζ against the last varied
+//! key with each tracked mode as a line. Drawn by
 //! plotters into an RGB buffer, encoded by `image`, written atomically.
 
 use std::collections::BTreeMap;
@@ -122,6 +123,12 @@ enum Mark {
     Dot,
     Line,
     Dashed,
+    /// A published mode.
+    Cross,
+    /// A published frequency.
+    Vertical,
+    /// A published ζ.
+    Dotted,
 }
 
 /// The legend entries of a plot, drawn in their own panel so they hide no
@@ -140,6 +147,14 @@ fn draw_legend(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, entrie
             Mark::Dashed => area
                 .draw(&PathElement::new(vec![(left, y), (left + 10, y)], style))
                 .and_then(|_| area.draw(&PathElement::new(vec![(left + 16, y), (left + 28, y)], style))),
+            Mark::Cross => area.draw(&Cross::new((left + 14, y), 7, colour.stroke_width(3))),
+            Mark::Vertical => area
+                .draw(&PathElement::new(vec![(left + 14, y - 10), (left + 14, y - 3)], colour.stroke_width(2)))
+                .and_then(|_| area.draw(&PathElement::new(vec![(left + 14, y + 3), (left + 14, y + 10)], colour.stroke_width(2)))),
+            Mark::Dotted => (0..4).try_for_each(|k| {
+                let x = left + 7 * k;
+                area.draw(&PathElement::new(vec![(x, y), (x + 4, y)], colour.stroke_width(2)))
+            }),
         }
         .map_err(|e| fault(&e))?;
         area.draw(&Text::new(text.clone(), (left + 38, y - 9), (FONT, 17).into_font())).map_err(|e| fault(&e))?;
@@ -157,24 +172,58 @@ fn encode(path: &Path, draw: impl FnOnce(&mut [u8]) -> Result<(), String>) -> Re
     write_atomic(path, |w| std::io::Write::write_all(w, &png)).map_err(|e| error(e.cause))
 }
 
-fn zeta_against_frequency(path: &Path, table: &Table, labels: &PlotLabels) -> Result<(), PlotError> {
-    // The parameter sets in table order.
-    let mut sets: Vec<(usize, Vec<&Row>)> = Vec::new();
-    for row in &table.rows {
-        match sets.last_mut() {
-            Some((c, rows)) if *c == row.combination => rows.push(row),
-            _ => sets.push((row.combination, vec![row])),
-        }
-    }
-    let (y0, y1) = zeta_range(table.rows.iter().map(|r| &r.eigenvalue.damping_ratio), labels.zeta);
+/// One parameter set of a distribution plot: its label and the (f [Hz], ζ)
+/// of its modes in the band.
+#[derive(Clone, Debug)]
+pub struct ModeSet {
+    pub label: String,
+    pub modes: Vec<(f64, f64)>,
+}
+
+/// A published result drawn over ours.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Published {
+    /// A mode with its frequency (Hz) and ζ: a cross.
+    Mode { frequency_hz: f64, zeta: f64 },
+    /// A frequency given without its ζ: a vertical dotted line.
+    Frequency(f64),
+    /// A ζ given without its frequency: a horizontal dotted line.
+    Zeta(f64),
+}
+
+/// The paper's "distribution of unstable frequencies": ζ against f of every
+/// mode of each set, published results overlaid.
+#[derive(Clone, Debug)]
+pub struct Distribution {
+    /// The title; name the scenario in it.
+    pub title: String,
+    pub sets: Vec<ModeSet>,
+    /// Published results, one legend entry and colour per group (black,
+    /// then purple, then brown).
+    pub published: Vec<(String, Vec<Published>)>,
+}
+
+/// Writes a distribution plot: the band is the x axis, `labels.zeta` the
+/// dashed threshold, modes below it drawn larger.
+pub fn distribution(path: &Path, plot: &Distribution, labels: &PlotLabels) -> Result<(), PlotError> {
+    let published_zetas: Vec<f64> = plot
+        .published
+        .iter()
+        .flat_map(|(_, marks)| marks)
+        .filter_map(|m| match *m {
+            Published::Mode { zeta, .. } | Published::Zeta(zeta) => Some(zeta),
+            Published::Frequency(_) => None,
+        })
+        .collect();
+    let zetas: Vec<f64> = plot.sets.iter().flat_map(|s| s.modes.iter().map(|m| m.1)).chain(published_zetas).collect();
+    let (y0, y1) = zeta_range(zetas.iter(), labels.zeta);
     let (x0, x1) = labels.band;
-    let title = format!("{}: ζ against frequency, {} parameter sets", labels.scenario, sets.len());
     encode(path, |pixels| {
         let fault = |e: &dyn std::fmt::Display| e.to_string();
         let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fault(&e))?;
-        let (plot, panel) = root.split_horizontally(SIZE.0 - LEGEND_WIDTH);
-        let mut chart = axes(&plot, &title, (x0, x1), (y0, y1))?;
+        let (area, panel) = root.split_horizontally(SIZE.0 - LEGEND_WIDTH);
+        let mut chart = axes(&area, &plot.title, (x0, x1), (y0, y1))?;
         chart
             .configure_mesh()
             .x_desc(format!("frequency f [Hz] (band {x0}–{x1} Hz)"))
@@ -184,28 +233,74 @@ fn zeta_against_frequency(path: &Path, table: &Table, labels: &PlotLabels) -> Re
             .draw()
             .map_err(|e| fault(&e))?;
         let mut legend = vec![threshold_line(&mut chart, (x0, x1), labels.zeta)?];
-        let n = sets.len();
-        for (i, (_, rows)) in sets.iter().enumerate() {
+        let n = plot.sets.len();
+        // Heavily damped modes above the range are left out and counted
+        // (drawn at the edge they would read as ζ = the edge).
+        let mut above = 0;
+        for (i, set) in plot.sets.iter().enumerate() {
             let colour = ramp(if n > 1 { i as f64 / (n - 1) as f64 } else { 0.0 });
+            above += set.modes.iter().filter(|m| m.1 > y1).count();
             chart
-                .draw_series(rows.iter().map(|r| {
-                    let size = if r.unstable { 5 } else { 3 };
-                    Circle::new((r.eigenvalue.frequency_hz, r.eigenvalue.damping_ratio), size, colour.filled())
+                .draw_series(set.modes.iter().filter(|m| m.1 <= y1).map(|&(f, zeta)| {
+                    let size = if zeta < labels.zeta { 5 } else { 3 };
+                    Circle::new((f, zeta), size, colour.filled())
                 }))
                 .map_err(|e| fault(&e))?;
             // Every set in the legend when few; else the first and the last,
             // the colour ramp running between them.
             if n <= MAX_LEGEND || i == 0 || i == n - 1 {
-                legend.push((set_label(&table.keys, rows[0]), colour, Mark::Dot));
+                legend.push((set.label.clone(), colour, Mark::Dot));
                 if n > MAX_LEGEND && i == 0 {
                     legend.push((format!("… {} sets between, colour ramping", n - 2), colour, Mark::Line));
                 }
             }
         }
         legend.push(("(larger dots: unstable)".into(), BLACK, Mark::Dot));
+        if above > 0 {
+            legend.push((format!("({above} modes above ζ = {y1:.3} not shown)"), WHITE, Mark::Dot));
+        }
+        // Published groups in black, purple, brown.
+        const INKS: [RGBColor; 3] = [RGBColor(20, 20, 20), RGBColor(130, 40, 150), RGBColor(150, 90, 20)];
+        for (g, (label, marks)) in plot.published.iter().enumerate() {
+            let ink = INKS[g % INKS.len()];
+            for mark in marks {
+                let line = match *mark {
+                    Published::Mode { frequency_hz, zeta } => {
+                        let cross = Cross::new((frequency_hz, zeta), 9, ink.stroke_width(3));
+                        chart.draw_series(std::iter::once(cross)).map_err(|e| fault(&e))?;
+                        continue;
+                    }
+                    Published::Frequency(f) => vec![(f, y0), (f, y1)],
+                    Published::Zeta(zeta) => vec![(x0, zeta), (x1, zeta)],
+                };
+                chart.draw_series(DashedLineSeries::new(line, 4, 5, ink.stroke_width(2))).map_err(|e| fault(&e))?;
+            }
+            let mark = match marks.first() {
+                Some(Published::Mode { .. }) => Mark::Cross,
+                Some(Published::Frequency(_)) => Mark::Vertical,
+                _ => Mark::Dotted,
+            };
+            legend.push((label.clone(), ink, mark));
+        }
         draw_legend(&panel, &legend)?;
         root.present().map_err(|e| fault(&e))
     })
+}
+
+/// The sweep's distribution plot: every parameter set of the table.
+fn zeta_against_frequency(path: &Path, table: &Table, labels: &PlotLabels) -> Result<(), PlotError> {
+    // The parameter sets in table order.
+    let mut sets: Vec<(usize, ModeSet)> = Vec::new();
+    for row in &table.rows {
+        let mode = (row.eigenvalue.frequency_hz, row.eigenvalue.damping_ratio);
+        match sets.last_mut() {
+            Some((c, set)) if *c == row.combination => set.modes.push(mode),
+            _ => sets.push((row.combination, ModeSet { label: set_label(&table.keys, row), modes: vec![mode] })),
+        }
+    }
+    let title = format!("{}: ζ against frequency, {} parameter sets", labels.scenario, sets.len());
+    let plot = Distribution { title, sets: sets.into_iter().map(|(_, s)| s).collect(), published: Vec::new() };
+    distribution(path, &plot, labels)
 }
 
 fn zeta_against_parameter(path: &Path, key: &str, rows: &[&Row], fixed: &str, labels: &PlotLabels) -> Result<(), PlotError> {

@@ -77,12 +77,20 @@ impl Variable {
         if values.len() > MAX_VALUES {
             return Err(VaryError::TooMany { key });
         }
-        let key = if typed == "mu" { "friction.mu".to_string() } else { typed };
-        Ok(Variable { key, values })
+        Ok(Variable { key: canonical_key(&typed).to_string(), values })
     }
 
     pub fn role(&self) -> Role {
         role(&self.key)
+    }
+}
+
+/// The dotted scenario key of a key as typed: `mu` is `friction.mu`.
+pub fn canonical_key(typed: &str) -> &str {
+    if typed == "mu" {
+        "friction.mu"
+    } else {
+        typed
     }
 }
 

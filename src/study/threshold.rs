@@ -1,0 +1,95 @@
+//! The threshold of any scenario key that `sweep --vary` takes: bisection
+//! (`solver::threshold::bisect`) where each step sets the key in the
+//! scenario and solves. Solve keys (μ, the friction–velocity law, dampers)
+//! reuse one Analysis; structural keys (stiffnesses, angles, mesh, …) need a
+//! new model and new normal modes per step.
+
+use super::analyses::Analyses;
+use super::plan::{scenario_with, PlanError};
+use super::vary::{canonical_key, role, Role};
+use crate::solver::scenario::Scenario;
+use crate::solver::stability::SolveParameters;
+use crate::solver::threshold::{bisect, Threshold, ThresholdError};
+
+/// One threshold search: the scenario, the key and what counts as unstable.
+#[derive(Clone, Debug)]
+pub struct Search<'a> {
+    /// Scenario text, its name in errors, and the `--set` overrides.
+    pub text: &'a str,
+    pub origin: &'a str,
+    pub overrides: &'a [String],
+    /// The dotted scenario key (`mu` is `friction.mu`).
+    pub key: String,
+    /// Frequency band of the modes that count, Hz.
+    pub band: (f64, f64),
+    /// Unstable when a mode's ζ is below this.
+    pub zeta: f64,
+}
+
+/// A bracketed threshold and what it cost.
+#[derive(Clone, Debug)]
+pub struct Found {
+    pub threshold: Threshold,
+    /// Normal-mode analyses the search ran (0 when the given `Analyses`
+    /// already held the scenario's).
+    pub normal_mode_solves: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    #[error("--param: unknown key `{key}`; valid keys: {valid}")]
+    UnknownKey { key: String, valid: String },
+    #[error("--param {key}={value}: {cause}")]
+    Evaluation { key: String, value: f64, cause: String },
+    #[error("--param {key}: {cause}")]
+    NoCrossing { key: String, cause: String },
+}
+
+impl<'a> Search<'a> {
+    /// A search for `key` as typed (`mu` or a dotted scenario key).
+    pub fn new(text: &'a str, origin: &'a str, overrides: &'a [String], key: &str, band: (f64, f64), zeta: f64) -> Self {
+        Search { text, origin, overrides, key: canonical_key(key).to_string(), band, zeta }
+    }
+
+    /// Whether each step needs new normal modes.
+    pub fn role(&self) -> Role {
+        role(&self.key)
+    }
+
+    /// The scenario with the key set to `value`.
+    pub fn scenario(&self, value: f64) -> Result<Scenario, SearchError> {
+        scenario_with(self.text, self.origin, self.overrides, &[(&self.key, value)]).map_err(|e| match e {
+            PlanError::UnknownKey { key, valid } => SearchError::UnknownKey { key, valid },
+            other => self.failed(value, other),
+        })
+    }
+
+    fn failed(&self, value: f64, cause: impl ToString) -> SearchError {
+        SearchError::Evaluation { key: self.key.clone(), value, cause: cause.to_string() }
+    }
+
+    /// Bisects the key in `interval` (low, high; either end may be the
+    /// stable one) to a bracket at most `tolerance` wide. Both ends are
+    /// checked as scenarios before any solve. Analyses come from and stay
+    /// in `analyses`.
+    pub fn find(&self, interval: (f64, f64), tolerance: f64, analyses: &mut Analyses) -> Result<Found, SearchError> {
+        for x in [interval.0, interval.1] {
+            self.scenario(x)?;
+        }
+        let runs = analyses.runs();
+        let threshold = bisect(interval, self.zeta, tolerance, |x| {
+            let scenario = self.scenario(x)?;
+            let analysis = analyses.get(&scenario).map_err(|e| self.failed(x, e))?;
+            let modes = analysis
+                .stability
+                .eigenvalues(&SolveParameters::from_scenario(&scenario), self.band)
+                .map_err(|e| self.failed(x, e))?;
+            Ok(modes.into_iter().next())
+        })
+        .map_err(|e| match e {
+            ThresholdError::Evaluation(e) => e,
+            other => SearchError::NoCrossing { key: self.key.clone(), cause: other.to_string() },
+        })?;
+        Ok(Found { threshold, normal_mode_solves: analyses.runs() - runs })
+    }
+}
