@@ -7,7 +7,7 @@ use std::path::Path;
 use clap::Args;
 use faer::c64;
 
-use super::solve::band_for;
+use super::band_for;
 use crate::output::check_writable;
 use crate::render::caption::caption_panel;
 use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::solve::parse_band;
+use super::parse_band;
 use crate::output::create_dir;
 use crate::study::plot::{plot_all, PlotLabels};
 use crate::study::table::merge;

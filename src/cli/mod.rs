@@ -1,7 +1,8 @@
 //! Command-line interface: argument definitions and dispatch.
 
-
 use clap::{Args, Parser, Subcommand};
+
+use crate::solver::scenario::Scenario;
 
 #[derive(Parser, Debug)]
 #[command(name = "railmodes", version, about = "Friction-induced unstable vibration modes of a wheelset-track system")]
@@ -61,13 +62,37 @@ pub struct BandArgs {
 impl BandArgs {
     /// The band as (MIN, MAX) Hz.
     pub fn parse(&self) -> Result<(f64, f64), String> {
-        solve::parse_band(&self.band)
+        parse_band(&self.band)
     }
 
     /// The band, checked against the scenario's normal-mode cutoff.
-    pub fn checked(&self, scenario: &crate::solver::scenario::Scenario) -> Result<(f64, f64), String> {
-        solve::band_for(&self.band, scenario)
+    pub fn checked(&self, scenario: &Scenario) -> Result<(f64, f64), String> {
+        band_for(&self.band, scenario)
     }
+}
+
+/// `MIN:MAX` in Hz, 0 ≤ MIN < MAX.
+fn parse_band(text: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("--band expects MIN:MAX in Hz with 0 <= MIN < MAX, got `{text}`");
+    let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
+    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+    let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
+/// The band, checked against the scenario's normal-mode cutoff.
+fn band_for(text: &str, scenario: &Scenario) -> Result<(f64, f64), String> {
+    let band = parse_band(text)?;
+    if band.1 > scenario.analysis.cutoff_hz {
+        return Err(format!(
+            "--band top {} Hz is above the normal-mode cutoff analysis.cutoff_hz = {} Hz",
+            band.1, scenario.analysis.cutoff_hz
+        ));
+    }
+    Ok(band)
 }
 
 /// Prints a line to stdout. A closed pipe (`railmodes modes ... | head`)

@@ -47,30 +47,6 @@ pub enum ShapeChoice {
     All,
 }
 
-/// `MIN:MAX` in Hz, 0 ≤ MIN < MAX.
-pub(super) fn parse_band(text: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("--band expects MIN:MAX in Hz with 0 <= MIN < MAX, got `{text}`");
-    let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
-    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
-    let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
-    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
-        return Err(bad());
-    }
-    Ok((lo, hi))
-}
-
-/// The band, checked against the scenario's normal-mode cutoff.
-pub(super) fn band_for(text: &str, scenario: &Scenario) -> Result<(f64, f64), String> {
-    let band = parse_band(text)?;
-    if band.1 > scenario.analysis.cutoff_hz {
-        return Err(format!(
-            "--band top {} Hz is above the normal-mode cutoff analysis.cutoff_hz = {} Hz",
-            band.1, scenario.analysis.cutoff_hz
-        ));
-    }
-    Ok(band)
-}
-
 pub fn run(args: &SolveArgs) -> Result<(), String> {
     let mut timings = Timings::default();
     let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;

@@ -8,8 +8,7 @@ use std::sync::Arc;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::solve::band_for;
-use super::ScenarioArgs;
+use super::{BandArgs, ScenarioArgs};
 use crate::output::create_dir;
 use crate::solver::scenario::{Scenario, ScenarioError};
 use crate::study::plan::{Plan, Shard};
@@ -28,12 +27,8 @@ pub struct SweepArgs {
     /// other key needs new ones per value.
     #[arg(long = "vary", value_name = "KEY=SPEC", required = true)]
     pub vary: Vec<String>,
-    /// Frequency band of the reported modes, Hz, as MIN:MAX.
-    #[arg(long, default_value = "20:1200")]
-    pub band: String,
-    /// A mode is unstable when its effective damping ratio is below this.
-    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
-    pub zeta: f64,
+    #[command(flatten)]
+    pub band: BandArgs,
     /// Output directory: modes.csv and the plots (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -69,7 +64,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() }.to_string())?;
     let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &base)?;
+    let band = args.band.checked(&base)?;
     let plan = Plan::new(&text, path, &args.scenario.overrides, variables, shard).map_err(|e| e.to_string())?;
 
     create_dir(&args.out).map_err(|e| e.to_string())?;
@@ -103,7 +98,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot catch Ctrl-C: {e}"))?;
     }
 
-    let options = SweepOptions { band, zeta: args.zeta };
+    let options = SweepOptions { band, zeta: args.band.zeta };
     let outcome = run_sweep(&plan, options, Some(&stream), &stop, &Bar(bar.clone()));
     bar.finish_and_clear();
     outcome.table.write(&table_path).map_err(|e| e.to_string())?;
@@ -114,7 +109,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         plan.combinations.len(),
         outcome.timings.analyses.len(),
         outcome.table.rows.len(),
-        args.zeta,
+        args.band.zeta,
         table_path.display()
     );
     let t = &outcome.timings;
@@ -130,7 +125,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         t.total.as_secs_f64()
     );
     if shard.is_none() && !outcome.table.rows.is_empty() {
-        let labels = PlotLabels { scenario: base.name.clone(), band, zeta: args.zeta };
+        let labels = PlotLabels { scenario: base.name.clone(), band, zeta: args.band.zeta };
         let written = plot_all(&args.out, &outcome.table, &labels).map_err(|e| e.to_string())?;
         say!("plots: {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }

@@ -3,8 +3,7 @@
 
 use clap::Args;
 
-use super::solve::band_for;
-use super::ScenarioArgs;
+use super::{BandArgs, ScenarioArgs};
 use crate::solver::scenario::{Scenario, ScenarioError};
 use crate::study::analyses::Analyses;
 use crate::study::threshold::Search;
@@ -29,12 +28,8 @@ pub struct ThresholdArgs {
     /// the range].
     #[arg(long)]
     pub tolerance: Option<f64>,
-    /// Frequency band, Hz, as MIN:MAX.
-    #[arg(long, default_value = "20:1200")]
-    pub band: String,
-    /// A mode is unstable when its effective damping ratio is below this.
-    #[arg(long, default_value_t = -0.001, allow_negative_numbers = true)]
-    pub zeta: f64,
+    #[command(flatten)]
+    pub band: BandArgs,
 }
 
 /// `LOW:HIGH`, two finite numbers with LOW < HIGH.
@@ -62,8 +57,8 @@ pub fn run(args: &ThresholdArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() }.to_string())?;
     let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &base)?;
-    let search = Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.zeta);
+    let band = args.band.checked(&base)?;
+    let search = Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.band.zeta);
     let cost = match search.role() {
         Role::Solve => "one set of normal modes, a complex solve per step",
         Role::Structural => "a structural key: new normal modes per step",
@@ -88,7 +83,7 @@ pub fn run(args: &ThresholdArgs) -> Result<(), String> {
         t.unstable,
         m.frequency_hz,
         m.damping_ratio,
-        args.zeta,
+        args.band.zeta,
         m.wavelength
     );
     Ok(())
