@@ -333,10 +333,7 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
         r.finish(9);
 
         say!("Fig. 10 and the friction coefficient series ...");
-        // Not 0.7: the damped values-only eigensolve at μ 0.7 did not
-        // finish in 5 min on the full model (faer's Schur reordering), where
-        // every other μ takes seconds; the report says so.
-        let mus = [0.21, 0.25, 0.3, 0.4, 0.5, 0.6, 0.8];
+        let mus = [0.21, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8];
         let series = |base: &SolveParameters| {
             solve_cases(curved, mus.iter().map(|&mu| (format!("μ = {mu}"), SolveParameters { mu, ..*base })).collect())
         };
@@ -370,8 +367,7 @@ pub fn run(args: &PaperArgs) -> Result<(), String> {
         }
         r.line(
             "\nWith α = 0 the complex step does not use the normal force, so the rows where the static step fails (the low wheel would lift off) \
-             are still computed; they lie outside the linearisation's validity. μ = 0.7 is left out: the damped eigensolve at μ 0.7 (values only, \
-             faer 0.24 dense Schur) did not finish in 5 minutes on the full model, where every other μ takes seconds.\n",
+             are still computed; they lie outside the linearisation's validity.\n",
         );
         r.finish(10);
 

@@ -371,10 +371,62 @@ const TRACE_TOLERANCE: f64 = 1e-8;
 /// whose eigenvalues are s = −λ² with the same eigenvectors η; otherwise the
 /// 2k × 2k companion matrix [[0, γI], [−M⁻¹K/γ, −M⁻¹C]] of the state
 /// z = [γη; λη]. γ balances the two off-diagonal blocks, so that the QR
-/// backward error ε‖A‖ stays near ε|λ|max instead of ε ω²max.
+/// backward error ε‖A‖ stays near ε|λ|max instead of ε ω²max. Either is
+/// then balanced (see [`Balanced`]).
 enum Linearized {
-    Undamped(Mat<f64>),
-    Damped { companion: Mat<f64>, k: usize },
+    Undamped(Balanced),
+    Damped { companion: Balanced, k: usize },
+}
+
+/// A matrix balanced by a diagonal similarity, B = D⁻¹ A D with D a power
+/// of 2 per row (Parlett–Reinsch, the scaling of LAPACK's dgebal, without
+/// its permutations): exact in floating point, same eigenvalues, and the
+/// eigenvectors x = D y. faer's QR does not balance, and on the damped
+/// curved model's companion matrix (scales from 0.25 to 2.7e8) its
+/// iteration stalled: μ = 0.7 did not finish in 26 min; balanced, 22 s.
+struct Balanced {
+    matrix: Mat<f64>,
+    scale: Vec<f64>,
+}
+
+impl Balanced {
+    fn new(mut a: Mat<f64>) -> Balanced {
+        let n = a.nrows();
+        let mut scale = vec![1.0; n];
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for i in 0..n {
+                let column = (0..n).filter(|&r| r != i).map(|r| a[(r, i)].powi(2)).sum::<f64>().sqrt();
+                let row = (0..n).filter(|&c| c != i).map(|c| a[(i, c)].powi(2)).sum::<f64>().sqrt();
+                if column == 0.0 || row == 0.0 || !(column + row).is_finite() {
+                    continue;
+                }
+                let (mut f, mut c, mut r) = (1.0, column, row);
+                while c < r / 2.0 {
+                    (f, c, r) = (f * 2.0, c * 2.0, r / 2.0);
+                }
+                while c >= 2.0 * r {
+                    (f, c, r) = (f / 2.0, c / 2.0, r * 2.0);
+                }
+                // Only a clear gain, so that the sweeps end.
+                if c + r < 0.95 * (column + row) {
+                    changed = true;
+                    scale[i] *= f;
+                    for j in 0..n {
+                        a[(i, j)] /= f;
+                        a[(j, i)] *= f;
+                    }
+                }
+            }
+        }
+        Balanced { matrix: a, scale }
+    }
+
+    /// The eigenvector x = D y of the original matrix, first `y.nrows()` entries.
+    fn restore(&self, y: faer::ColRef<'_, c64>) -> Col<c64> {
+        Col::from_fn(y.nrows(), |i| y[i] * self.scale[i])
+    }
 }
 
 fn linearize(p: &QuadraticPencil) -> Result<Linearized, ComplexError> {
@@ -394,7 +446,7 @@ fn linearize(p: &QuadraticPencil) -> Result<Linearized, ComplexError> {
     }
     let mk = lu.solve(&p.stiffness);
     if (0..k).all(|j| (0..k).all(|i| p.damping[(i, j)] == 0.0)) {
-        return Ok(Linearized::Undamped(mk));
+        return Ok(Linearized::Undamped(Balanced::new(mk)));
     }
     let mc = lu.solve(&p.damping);
     let gamma = match (mk.norm_l2() / (k as f64).sqrt()).sqrt() {
@@ -407,7 +459,7 @@ fn linearize(p: &QuadraticPencil) -> Result<Linearized, ComplexError> {
         (false, true) => -mk[(i - k, j)] / gamma,
         (false, false) => -mc[(i - k, j - k)],
     });
-    Ok(Linearized::Damped { companion, k })
+    Ok(Linearized::Damped { companion: Balanced::new(companion), k })
 }
 
 /// Eigenvalues λ of (M λ² + C λ + K) φ = 0: without damping from the k × k
@@ -416,13 +468,13 @@ fn linearize(p: &QuadraticPencil) -> Result<Linearized, ComplexError> {
 pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexError> {
     match linearize(p)? {
         Linearized::Undamped(mk) => {
-            let squares = mk.eigenvalues().map_err(not_converged)?;
-            check_spectrum(&mk, &squares)?;
-            Ok(squares.into_iter().flat_map(|s| square_roots(s)).collect())
+            let squares = mk.matrix.eigenvalues().map_err(not_converged)?;
+            check_spectrum(&mk.matrix, &squares)?;
+            Ok(squares.into_iter().flat_map(square_roots).collect())
         }
         Linearized::Damped { companion, .. } => {
-            let values = companion.eigenvalues().map_err(not_converged)?;
-            check_spectrum(&companion, &values)?;
+            let values = companion.matrix.eigenvalues().map_err(not_converged)?;
+            check_spectrum(&companion.matrix, &values)?;
             Ok(values)
         }
     }
@@ -434,31 +486,31 @@ pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, ComplexErr
 /// spectrum is checked against the traces and every returned pair by its
 /// residual; a pair that fails it gets its vector by inverse iteration.
 pub fn quadratic_eigenpairs(p: &QuadraticPencil, wanted: impl Fn(c64) -> bool) -> Result<Vec<(c64, Col<c64>)>, ComplexError> {
-    let unit = |v: faer::ColRef<'_, c64>| {
+    let unit = |v: Col<c64>| {
         let norm = v.norm_l2();
         Col::from_fn(v.nrows(), |i| v[i] / norm)
     };
     let pairs: Vec<(c64, Col<c64>)> = match linearize(p)? {
         Linearized::Undamped(mk) => {
-            let evd = mk.eigen().map_err(not_converged)?;
-            let squares: Vec<c64> = (0..mk.nrows()).map(|j| evd.S()[j]).collect();
-            check_spectrum(&mk, &squares)?;
+            let evd = mk.matrix.eigen().map_err(not_converged)?;
+            let squares: Vec<c64> = (0..mk.matrix.nrows()).map(|j| evd.S()[j]).collect();
+            check_spectrum(&mk.matrix, &squares)?;
             squares
                 .iter()
                 .enumerate()
                 .flat_map(|(j, &s)| square_roots(s).map(|l| (j, l)))
                 .filter(|&(_, l)| wanted(l))
-                .map(|(j, l)| (l, unit(evd.U().col(j))))
+                .map(|(j, l)| (l, unit(mk.restore(evd.U().col(j)))))
                 .collect()
         }
         Linearized::Damped { companion, k } => {
-            let evd = companion.eigen().map_err(not_converged)?;
+            let evd = companion.matrix.eigen().map_err(not_converged)?;
             let values: Vec<c64> = (0..2 * k).map(|j| evd.S()[j]).collect();
-            check_spectrum(&companion, &values)?;
+            check_spectrum(&companion.matrix, &values)?;
             // z = [γη; λη]: the upper half is η up to scale.
             (0..2 * k)
                 .filter(|&j| wanted(values[j]))
-                .map(|j| (values[j], unit(evd.U().col(j).subrows(0, k))))
+                .map(|j| (values[j], unit(companion.restore(evd.U().col(j).subrows(0, k)))))
                 .collect()
         }
     };
@@ -576,6 +628,31 @@ pub fn damping_ratio(lambda: c64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+
+    /// A = [[1, 1e8], [1e-8, 1]]: eigenvalues 0 and 2 by hand, (1 − λ)² = 1.
+    /// Balancing evens the off-diagonal pair (to within the factor 4 that
+    /// powers of 2 allow), keeps the eigenvalues, and `restore` maps B's
+    /// eigenvectors back to A's.
+    #[test]
+    fn balancing_keeps_the_closed_form_spectrum_and_restores_vectors() {
+        let a = Mat::from_fn(2, 2, |i, j| [[1.0, 1e8], [1e-8, 1.0]][i][j]);
+        let b = Balanced::new(a.clone());
+        let (upper, lower) = (b.matrix[(0, 1)].abs(), b.matrix[(1, 0)].abs());
+        assert!(upper.max(lower) / upper.min(lower) <= 4.0, "off-diagonals {upper:e}, {lower:e}");
+        assert!(b.scale.iter().all(|d| d.log2().fract() == 0.0), "powers of 2: {:?}", b.scale);
+        let evd = b.matrix.eigen().unwrap();
+        let mut values: Vec<f64> = (0..2).map(|j| evd.S()[j].re).collect();
+        values.sort_by(f64::total_cmp);
+        assert!(values[0].abs() < 1e-12 && (values[1] - 2.0).abs() < 1e-12, "{values:?}");
+        for j in 0..2 {
+            let x = b.restore(evd.U().col(j));
+            let lambda = evd.S()[j];
+            let residual = (0..2)
+                .map(|i| ((0..2).map(|c| x[c] * a[(i, c)]).sum::<c64>() - lambda * x[i]).norm())
+                .fold(0.0, f64::max);
+            assert!(residual <= 1e-12 * x.norm_l2() * 1e8, "A x - λ x = {residual:e}");
+        }
+    }
     use super::*;
     use crate::solver::eigen::dense::generalized_symmetric;
     use crate::solver::two_dof::TwoDofModel as TwoDof;
