@@ -46,6 +46,20 @@ fn coarse<'a>(args: &[&'a str]) -> Vec<&'a str> {
     all
 }
 
+/// Each case (extra arguments after `base`, a text the error must contain)
+/// exits 1 with one line on stderr that names the fault, without a panic.
+fn fails_in_one_line(base: &[&str], cases: &[(&[&str], &str)]) {
+    for (extra, needle) in cases {
+        let mut args = base.to_vec();
+        args.extend(*extra);
+        let out = railmodes(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("railmodes-study-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -207,15 +221,7 @@ fn bad_vary_is_one_line_naming_the_fault() {
         (&["--vary", "sleeper.kv=1,2"], "--vary: unknown key `sleeper.kv`"),
         (&["--vary", "mu=0.2,0.3", "--shard", "3/2"], "--shard expects K/N"),
     ];
-    for (extra, needle) in cases {
-        let mut args = vec!["sweep", "--scenario", CURVED, "--out", "/nonexistent-dir/sweep"];
-        args.extend(extra);
-        let out = railmodes(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
-    }
+    fails_in_one_line(&["sweep", "--scenario", CURVED, "--out", "/nonexistent-dir/sweep"], &cases);
     assert!(!Path::new("/nonexistent-dir").exists());
 }
 
@@ -327,13 +333,5 @@ fn threshold_without_a_crossing_names_both_ends() {
         (&["--param", "sleeper.kv", "--range", "1:2"], "--param: unknown key `sleeper.kv`"),
         (&["--param", "mu", "--range", "0.5:0.1"], "--range expects LOW:HIGH with LOW < HIGH"),
     ];
-    for (extra, needle) in cases {
-        let mut args = coarse(&["threshold", "--scenario", CURVED]);
-        args.extend(extra);
-        let out = railmodes(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
-    }
+    fails_in_one_line(&coarse(&["threshold", "--scenario", CURVED]), &cases);
 }
