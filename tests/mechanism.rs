@@ -1,12 +1,16 @@
 //! The paper's mechanism on the full curved model, as checks that can fail:
 //! no instability without friction, unstable modes in the corrugation band at
 //! μ = 0.4, and fewer, weaker ones with the nominal sleeper damping. One set
-//! of normal modes serves all three: μ and damping enter only the projected
+//! of normal modes serves them all: μ and damping enter only the projected
 //! low-rank friction terms and the modal damping.
 
-use railmodes::solver::analysis::Analysis;
+use std::sync::OnceLock;
+
+use faer::c64;
+use railmodes::solver::analysis::{Analysis, Shapes};
+use railmodes::solver::complex::quadratic_eigenvalues;
 use railmodes::solver::scenario::Scenario;
-use railmodes::solver::stability::{ComplexEigenvalue, SolveParameters};
+use railmodes::solver::stability::{ComplexEigenvalue, EigenMethod, SolveParameters};
 use railmodes::solver::timings::Timings;
 
 const UNSTABLE: f64 = -0.001;
@@ -15,10 +19,16 @@ fn scenario(name: &str) -> Scenario {
     Scenario::load(&format!("{}/assets/{name}", env!("CARGO_MANIFEST_DIR")), &[]).unwrap()
 }
 
+/// The curved model's analysis, built once for the tests that share it.
+fn curved() -> &'static Analysis {
+    static ANALYSIS: OnceLock<Analysis> = OnceLock::new();
+    ANALYSIS.get_or_init(|| Analysis::run(&scenario("curved-r300.toml"), &mut Timings::default()).unwrap())
+}
+
 #[test]
 fn friction_destabilises_the_curved_model_and_sleeper_damping_calms_it() {
     let band = (20.0, 1200.0);
-    let analysis = Analysis::run(&scenario("curved-r300.toml"), &mut Timings::default()).unwrap();
+    let analysis = curved();
     let base = SolveParameters::from_scenario(&analysis.model.scenario);
     let solve = |p: SolveParameters| analysis.stability.eigenvalues(&p, band).unwrap();
 
@@ -72,5 +82,45 @@ fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
         let (df, dz) = ((near.frequency_hz - e.frequency_hz).abs() / e.frequency_hz, (near.damping_ratio - e.damping_ratio).abs());
         println!("{:.3} Hz zeta {:.5} -> {:.3} Hz zeta {:.5}", e.frequency_hz, e.damping_ratio, near.frequency_hz, near.damping_ratio);
         assert!(df < 0.005 && dz < 5e-4, "{e:?} moved to {near:?}");
+    }
+}
+
+/// A second solver on the same matrices: without dampers a solve takes the
+/// secular equation; its eigenvalues in the band equal the dense QR's of the
+/// same projected pencil one for one (1e-9 relative), and its eigenpairs
+/// satisfy that dense pencil to a backward error of 1e-10.
+#[test]
+fn secular_equation_equals_dense_qr_on_the_curved_model() {
+    let band = (20.0, 1200.0);
+    let analysis = curved();
+    let base = SolveParameters::from_scenario(&analysis.model.scenario);
+    for mu in [0.4, 0.8] {
+        let params = SolveParameters { mu, ..base };
+        let solution = analysis.solve(&params, band, Shapes::None, &mut Timings::default()).unwrap();
+        assert_eq!(solution.method, EigenMethod::SecularEquation);
+        let pencil = analysis.stability.pencil(&params).unwrap();
+        let mut dense = analysis.stability.in_band(&quadratic_eigenvalues(&pencil).unwrap(), band);
+        assert_eq!(solution.eigenvalues.len(), dense.len(), "μ = {mu}");
+        for e in &solution.eigenvalues {
+            let (index, distance) = dense
+                .iter()
+                .enumerate()
+                .map(|(i, d)| (i, (d.lambda() - e.lambda()).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(distance <= 1e-9 * e.lambda().norm(), "μ = {mu}: {e:?}, nearest dense {:?}", dense[index]);
+            dense.swap_remove(index);
+        }
+        let k = pencil.mass.nrows();
+        let (norm_m, norm_k) = (pencil.mass.norm_l2(), pencil.stiffness.norm_l2());
+        for (e, eta) in solution.eigenvalues.iter().zip(&solution.modal).step_by(7) {
+            let l2 = e.lambda() * e.lambda();
+            let residual = (0..k)
+                .map(|i| (0..k).map(|j| eta[j] * (l2 * pencil.mass[(i, j)] + pencil.stiffness[(i, j)])).sum::<c64>().norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            let relative = residual / ((l2.norm() * norm_m + norm_k) * eta.norm_l2());
+            assert!(relative <= 1e-10, "μ = {mu}, {:.3} Hz: backward error {relative:e}", e.frequency_hz);
+        }
     }
 }

@@ -10,7 +10,7 @@ use super::complex::ComplexError;
 use super::model::{Model, ModelError};
 use super::modes::{ModesError, NormalModeAnalysis, TiedSystem};
 use super::scenario::Scenario;
-use super::stability::{ComplexEigenvalue, ComplexMode, SolveParameters, Stability};
+use super::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters, Stability};
 use super::timings::Timings;
 
 /// Which eigenvalues of a solve get their complex mode shapes on the model
@@ -54,6 +54,8 @@ pub struct ComplexSolution {
     pub modes: Vec<ComplexMode>,
     /// Size of the projection basis (normal modes and static corrections).
     pub projected_on: usize,
+    /// How the eigenvalues were found.
+    pub method: EigenMethod,
 }
 
 /// Everything of a scenario that friction and damping do not change.
@@ -81,9 +83,8 @@ impl Analysis {
         shapes: Shapes,
         timings: &mut Timings,
     ) -> Result<ComplexSolution, AnalysisError> {
-        let pencil = timings.time("projected pencil", || self.stability.pencil(parameters))?;
-        let pairs = timings.time("complex eigenpairs", || self.stability.eigenpairs(&pencil, band))?;
-        let (eigenvalues, modal): (Vec<ComplexEigenvalue>, Vec<Col<c64>>) = pairs.into_iter().unzip();
+        let found = timings.time("complex eigenpairs", || self.stability.eigenpairs(parameters, band))?;
+        let (eigenvalues, modal): (Vec<ComplexEigenvalue>, Vec<Col<c64>>) = found.pairs.into_iter().unzip();
         let locations = timings.time("mode locations", || self.stability.locations(&modal));
         let wanted = |e: &ComplexEigenvalue| match shapes {
             Shapes::None => false,
@@ -106,6 +107,7 @@ impl Analysis {
             modal,
             modes,
             projected_on: self.stability.basis_size(),
+            method: found.method,
         })
     }
 }

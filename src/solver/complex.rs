@@ -33,6 +33,7 @@ use faer::{c64, Col, Mat};
 
 use super::constraints::{DofReduction, LinearConstraint};
 use super::eigen::{EigenError, NormalModes};
+use super::secular::LowRankPencil;
 
 /// One friction contact: its normal-gap and slip functionals on the full
 /// DOFs.
@@ -313,6 +314,21 @@ impl ModalFriction {
         })
     }
 
+    /// The pencil in the factored form of [`LowRankPencil`], when the
+    /// coupling leaves it undamped: no damper group with a coefficient and
+    /// entries, no friction–velocity slope term.
+    pub fn low_rank(&self, p: &Coupling) -> Result<Option<LowRankPencil>, ComplexError> {
+        let g_inv = self.reduced.g_inverse(p)?;
+        let damped = self.modal_damping.iter().zip(&self.rows_damping).zip(&p.damping).any(|((modal, rows), &c)| {
+            c != 0.0 && (modal.norm_max() != 0.0 || rows.norm_max() != 0.0)
+        });
+        if damped || p.normal_force.iter().any(|&n| p.slope * n != 0.0) {
+            return Ok(None);
+        }
+        let u = Mat::from_fn(self.influence.nrows(), self.influence.ncols(), |i, c| self.influence[(i, c)] * p.mu * g_inv[c]);
+        Ok(Some(LowRankPencil::new(self.omega2.clone(), u, self.rows_mass.clone(), self.rows_stiffness.clone())))
+    }
+
     /// The normal contact force fluctuation ΔN at each contact for a mode
     /// (λ, η), read from the eliminated DOFs' rows as the elimination does:
     /// ΔN_c = G_c⁻¹ [(λ² R_M + λ R_C + R_K) η + d[s] α N λ Fᵀ η]_c.
@@ -361,7 +377,7 @@ pub(super) fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<
 /// which a computed eigenpair is rejected. A backward-stable dense solve of
 /// the balanced linearisation gives ~1e-13; this flags a wrong pair, not
 /// round-off.
-const RESIDUAL_TOLERANCE: f64 = 1e-8;
+pub(super) const RESIDUAL_TOLERANCE: f64 = 1e-8;
 
 /// Relative mismatch of Σλ and Σλ² against tr A and tr A² above which the
 /// computed spectrum is rejected (see `check_spectrum`).
@@ -532,7 +548,7 @@ pub fn quadratic_eigenpairs(p: &QuadraticPencil, wanted: impl Fn(c64) -> bool) -
 }
 
 /// ±√(−s): the two λ of one eigenvalue s of M⁻¹K.
-fn square_roots(s: c64) -> [c64; 2] {
+pub(super) fn square_roots(s: c64) -> [c64; 2] {
     let l = (-s).sqrt();
     [l, -l]
 }
@@ -555,14 +571,26 @@ fn check_spectrum(a: &Mat<f64>, values: &[c64]) -> Result<(), ComplexError> {
             trace2_scale += (a[(i, j)] * a[(j, i)]).abs();
         }
     }
+    if values.len() != n {
+        return Err(ComplexError::Eigen(EigenError::NotConverged(format!(
+            "dense eigen solve: {} eigenvalues of a {n} × {n} matrix",
+            values.len()
+        ))));
+    }
+    check_traces(trace, trace2, trace2_scale, values)
+}
+
+/// Σλ against `trace` and Σλ² against `trace2`, relative to Σ|λ| and
+/// max(Σ|λ|², `trace2_scale`) (the size of the terms of tr A²).
+pub(super) fn check_traces(trace: f64, trace2: f64, trace2_scale: f64, values: &[c64]) -> Result<(), ComplexError> {
     let sum: c64 = values.iter().sum();
     let sum2: c64 = values.iter().map(|l| l * l).sum();
     let scale: f64 = values.iter().map(|l| l.norm()).sum();
     let scale2: f64 = values.iter().map(|l| l.norm_sqr()).sum::<f64>().max(trace2_scale);
     let (miss, miss2) = ((sum - trace).norm(), (sum2 - trace2).norm());
-    if values.len() != n || miss > TRACE_TOLERANCE * scale || miss2 > TRACE_TOLERANCE * scale2 {
+    if !(miss <= TRACE_TOLERANCE * scale && miss2 <= TRACE_TOLERANCE * scale2) {
         return Err(ComplexError::Eigen(EigenError::NotConverged(format!(
-            "dense eigen solve: {} eigenvalues of a {n} × {n} matrix miss its trace by {:.1e} and the trace of its square by {:.1e} (relative)",
+            "eigen solve: {} eigenvalues miss the trace by {:.1e} and the trace of the square by {:.1e} (relative)",
             values.len(),
             miss / scale.max(f64::MIN_POSITIVE),
             miss2 / scale2.max(f64::MIN_POSITIVE)
@@ -668,6 +696,12 @@ mod tests {
             self.solved_with_mass_damping(mu, 0.0)
         }
 
+        /// The same undamped system through the secular equation.
+        fn solved_secular(&self, mu: f64) -> Vec<c64> {
+            let (modal, _, _) = self.projected(0.0);
+            modal.low_rank(&Self::coupling(mu)).unwrap().expect("undamped").eigenvalues().expect("converged")
+        }
+
         /// With C = a M on the full DOFs.
         fn solved_with_mass_damping(&self, mu: f64, a: f64) -> Vec<c64> {
             let (modal, _, _) = self.projected(a);
@@ -738,12 +772,15 @@ mod tests {
     #[test]
     fn two_dof_friction_tie_eigenvalues_match_closed_form() {
         // Below and above the flutter threshold (μ_c ≈ 2.21 for this system).
+        // Dense QR and the secular equation alike.
         for mu in [0.0, 0.2, 0.9, 1.5, 2.5] {
-            let (ours, exact) = (SYSTEM.solved(mu), SYSTEM.eigenvalues(mu));
-            assert_eq!(ours.len(), exact.len());
-            for b in &exact {
-                let nearest = ours.iter().map(|a| (a - b).norm()).fold(f64::INFINITY, f64::min);
-                assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no computed eigenvalue near {b}: {ours:?}");
+            let exact = SYSTEM.eigenvalues(mu);
+            for ours in [SYSTEM.solved(mu), SYSTEM.solved_secular(mu)] {
+                assert_eq!(ours.len(), exact.len());
+                for b in &exact {
+                    let nearest = ours.iter().map(|a| (a - b).norm()).fold(f64::INFINITY, f64::min);
+                    assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no computed eigenvalue near {b}: {ours:?}");
+                }
             }
         }
     }
@@ -768,37 +805,48 @@ mod tests {
     }
 
     /// Bisection on the code path's largest Re λ brackets the closed-form μ_c
-    /// to 1e-6.
+    /// to 1e-6, by dense QR and by the secular equation.
     #[test]
     fn two_dof_flutter_threshold_matches_closed_form() {
         let exact = SYSTEM.flutter_threshold();
         assert!(exact.is_finite() && exact > 0.0 && exact < 3.0, "{exact}");
-        let growth = |mu: f64| SYSTEM.solved(mu).iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
-        let scale = SYSTEM.solved(0.0).iter().map(|l| l.norm()).fold(0.0, f64::max);
-        let (mut lo, mut hi) = (0.0, 3.0);
-        assert!(growth(hi) > 1e-6 * scale);
-        while hi - lo > 1e-8 {
-            let mid = 0.5 * (lo + hi);
-            if growth(mid) > 1e-6 * scale {
-                hi = mid;
-            } else {
-                lo = mid;
+        let paths: [fn(&TwoDof, f64) -> Vec<c64>; 2] = [TwoDof::solved, TwoDof::solved_secular];
+        for solved in paths {
+            let growth = |mu: f64| solved(&SYSTEM, mu).iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+            let scale = solved(&SYSTEM, 0.0).iter().map(|l| l.norm()).fold(0.0, f64::max);
+            let (mut lo, mut hi) = (0.0, 3.0);
+            assert!(growth(hi) > 1e-6 * scale);
+            while hi - lo > 1e-8 {
+                let mid = 0.5 * (lo + hi);
+                if growth(mid) > 1e-6 * scale {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
             }
+            println!("flutter threshold: bisection {hi:.9}, closed form {exact:.9}");
+            assert!((hi - exact).abs() < 1e-6, "{hi} vs {exact}");
         }
-        println!("flutter threshold: bisection {hi:.9}, closed form {exact:.9}");
-        assert!((hi - exact).abs() < 1e-6, "{hi} vs {exact}");
     }
 
     /// The eigenpairs' eigenvalues are the closed-form ones (as
-    /// `quadratic_eigenvalues`), through both linearisations.
+    /// `quadratic_eigenvalues`), through both linearisations and the secular
+    /// equation.
     #[test]
     fn two_dof_eigenpairs_match_closed_form() {
         for mu in [0.2, 2.5] {
-            let pencil = SYSTEM.projected(0.0).0.pencil(&TwoDof::coupling(mu)).unwrap();
-            let pairs = quadratic_eigenpairs(&pencil, |_| true).unwrap();
-            for b in SYSTEM.eigenvalues(mu) {
-                let nearest = pairs.iter().map(|(a, _)| (a - b).norm()).fold(f64::INFINITY, f64::min);
-                assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no eigenpair near {b}");
+            let (modal, _, _) = SYSTEM.projected(0.0);
+            let pencil = modal.pencil(&TwoDof::coupling(mu)).unwrap();
+            let dense = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+            let secular = modal.low_rank(&TwoDof::coupling(mu)).unwrap().unwrap().eigenpairs(|_| true).unwrap();
+            // The secular path's vectors satisfy the dense pencil.
+            assert!(residuals(&pencil, &secular).iter().all(|&r| r < 1e-12), "{:?}", residuals(&pencil, &secular));
+            for pairs in [dense, secular] {
+                assert_eq!(pairs.len(), 4);
+                for b in SYSTEM.eigenvalues(mu) {
+                    let nearest = pairs.iter().map(|(a, _)| (a - b).norm()).fold(f64::INFINITY, f64::min);
+                    assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no eigenpair near {b}");
+                }
             }
         }
         // Damped: the same values as the eigenvalue-only solve.

@@ -5,7 +5,8 @@
 //! rails, quadratic solids for the wheelset) → contact directions and the
 //! static contact forces → global assembly and the contact ties → the eigen
 //! solvers → the normal modes of the tied system (`modes`) → the friction
-//! coupling and complex eigenvalues (`complex`, `stability`).
+//! coupling and complex eigenvalues (`complex`, its undamped fast path
+//! `secular`, and `stability`).
 pub mod analysis;
 pub mod assembly;
 pub mod beam;
@@ -17,6 +18,7 @@ pub mod material;
 pub mod model;
 pub mod modes;
 pub mod scenario;
+pub mod secular;
 pub mod section;
 pub mod stability;
 pub mod solid;

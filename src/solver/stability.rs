@@ -101,6 +101,31 @@ pub struct ComplexMode {
     pub shape: Vec<c64>,
 }
 
+/// How a solve found its eigenvalues.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EigenMethod {
+    /// The undamped pencil's secular equation (`secular`).
+    SecularEquation,
+    /// Dense QR of the linearised pencil (`complex`).
+    DenseQr,
+}
+
+impl std::fmt::Display for EigenMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            EigenMethod::SecularEquation => "secular equation",
+            EigenMethod::DenseQr => "dense QR",
+        })
+    }
+}
+
+/// The eigenpairs of one solve, most unstable first.
+pub struct Eigenpairs {
+    pub pairs: Vec<(ComplexEigenvalue, Col<c64>)>,
+    pub method: EigenMethod,
+}
+
 /// The model's friction contacts in modal form, built once per set of normal
 /// modes; each solve then costs one small dense eigenproblem.
 pub struct Stability {
@@ -169,7 +194,12 @@ impl Stability {
         params: &SolveParameters,
         band: (f64, f64),
     ) -> Result<Vec<ComplexEigenvalue>, ComplexError> {
-        let lambdas = quadratic_eigenvalues(&self.pencil(params)?)?;
+        let coupling = params.coupling(&self.statics)?;
+        let secular = self.modal.low_rank(&coupling)?.and_then(|pencil| pencil.eigenvalues());
+        let lambdas = match secular {
+            Some(lambdas) => lambdas,
+            None => quadratic_eigenvalues(&self.modal.pencil(&coupling)?)?,
+        };
         Ok(self.in_band(&lambdas, band))
     }
 
@@ -182,18 +212,21 @@ impl Stability {
         out
     }
 
-    /// Every eigenvalue of `pencil` with Im λ > 0 and f in `band`, most
-    /// unstable first, with its right eigenvector in the basis' (modal)
-    /// coordinates, unit 2-norm, i.e. unit kinetic energy.
-    pub fn eigenpairs(
-        &self,
-        pencil: &QuadraticPencil,
-        band: (f64, f64),
-    ) -> Result<Vec<(ComplexEigenvalue, Col<c64>)>, ComplexError> {
-        let pairs = quadratic_eigenpairs(pencil, |l| within(&self.describe(l), band))?;
-        let mut out: Vec<_> = pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
-        out.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
-        Ok(out)
+    /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),
+    /// most unstable first, and how they were found. Undamped pencils take
+    /// the secular equation (`secular`), O(k²); the dense QR of the
+    /// linearisation, O(k³), is the fallback and the path for damped ones.
+    pub fn eigenpairs(&self, params: &SolveParameters, band: (f64, f64)) -> Result<Eigenpairs, ComplexError> {
+        let coupling = params.coupling(&self.statics)?;
+        let wanted = |l: c64| within(&self.describe(l), band);
+        let secular = self.modal.low_rank(&coupling)?.and_then(|pencil| pencil.eigenpairs(wanted));
+        let (pairs, method) = match secular {
+            Some(pairs) => (pairs, EigenMethod::SecularEquation),
+            None => (quadratic_eigenpairs(&self.modal.pencil(&coupling)?, wanted)?, EigenMethod::DenseQr),
+        };
+        let mut pairs: Vec<_> = pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
+        pairs.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
+        Ok(Eigenpairs { pairs, method })
     }
 
     /// Share of each modal vector's kinetic energy in [high rail, low rail,
