@@ -88,14 +88,22 @@ fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
 /// A second solver on the same matrices: without dampers a solve takes the
 /// secular equation; its eigenvalues in the band equal the dense QR's of the
 /// same projected pencil one for one (1e-9 relative), and its eigenpairs
-/// satisfy that dense pencil to a backward error of 1e-10.
+/// satisfy that dense pencil to a backward error of 1e-10. At μ = 0.4 and
+/// 0.8 with constant friction, and with the friction–velocity law of the
+/// scenario file switched on (μ = 0.4, α < 0 at the sliding speed).
 #[test]
 fn secular_equation_equals_dense_qr_on_the_curved_model() {
     let band = (20.0, 1200.0);
     let analysis = curved();
     let base = SolveParameters::from_scenario(&analysis.model.scenario);
-    for mu in [0.4, 0.8] {
-        let params = SolveParameters { mu, ..base };
+    let sloped = {
+        let mut s = analysis.model.scenario.clone();
+        s.friction.velocity.enabled = true;
+        SolveParameters::from_scenario(&s)
+    };
+    assert!(sloped.slope < 0.0, "{sloped:?}");
+    for params in [SolveParameters { mu: 0.4, ..base }, SolveParameters { mu: 0.8, ..base }, sloped] {
+        let mu = params.mu;
         let solution = analysis.solve(&params, band, Shapes::None, &mut Timings::default()).unwrap();
         assert_eq!(solution.method, EigenMethod::SecularEquation);
         let pencil = analysis.stability.pencil(&params).unwrap();
@@ -112,15 +120,20 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
             dense.swap_remove(index);
         }
         let k = pencil.mass.nrows();
-        let (norm_m, norm_k) = (pencil.mass.norm_l2(), pencil.stiffness.norm_l2());
+        let (norm_m, norm_c, norm_k) = (pencil.mass.norm_l2(), pencil.damping.norm_l2(), pencil.stiffness.norm_l2());
         for (e, eta) in solution.eigenvalues.iter().zip(&solution.modal).step_by(7) {
-            let l2 = e.lambda() * e.lambda();
+            let l = e.lambda();
             let residual = (0..k)
-                .map(|i| (0..k).map(|j| eta[j] * (l2 * pencil.mass[(i, j)] + pencil.stiffness[(i, j)])).sum::<c64>().norm_sqr())
+                .map(|i| {
+                    (0..k)
+                        .map(|j| eta[j] * (l * l * pencil.mass[(i, j)] + l * pencil.damping[(i, j)] + pencil.stiffness[(i, j)]))
+                        .sum::<c64>()
+                        .norm_sqr()
+                })
                 .sum::<f64>()
                 .sqrt();
-            let relative = residual / ((l2.norm() * norm_m + norm_k) * eta.norm_l2());
-            assert!(relative <= 1e-10, "μ = {mu}, {:.3} Hz: backward error {relative:e}", e.frequency_hz);
+            let relative = residual / ((l.norm_sqr() * norm_m + l.norm() * norm_c + norm_k) * eta.norm_l2());
+            assert!(relative <= 1e-10, "{params:?}, {:.3} Hz: backward error {relative:e}", e.frequency_hz);
         }
     }
 }

@@ -172,6 +172,7 @@ impl ReducedFriction {
         for (g, &coefficient) in damping_groups.iter().zip(&p.damping) {
             entries(g, coefficient, &mut c_r);
         }
+        let slope = self.slope_terms(p, &g_inv);
         for c in 0..self.slip.len() {
             let friction = -p.mu * g_inv[c];
             outer(&self.slip[c], &self.rows_mass[c], friction, &mut m_r);
@@ -179,10 +180,15 @@ impl ReducedFriction {
             for (rows, &coefficient) in self.rows_damping.iter().zip(&p.damping) {
                 outer(&self.slip[c], &rows[c], friction * coefficient, &mut c_r);
             }
-            let slope = (1.0 - p.mu * g_inv[c] * self.slip_at_slave[c]) * p.slope * p.normal_force[c];
-            outer(&self.slip[c], &self.slip[c], slope, &mut c_r);
+            outer(&self.slip[c], &self.slip[c], slope[c], &mut c_r);
         }
         Ok(ReducedSystem { mass: build(m_r), damping: build(c_r), stiffness: build(k_r) })
+    }
+
+    /// The slip-velocity damping (1 − μ G_c⁻¹ d[s]) α N_c per contact: the
+    /// friction–velocity term of C_r is Σ_c of it times (Tᵀd_c)(Tᵀd_c)ᵀ.
+    fn slope_terms(&self, p: &Coupling, g_inv: &[f64]) -> Vec<f64> {
+        (0..self.slip.len()).map(|c| (1.0 - p.mu * g_inv[c] * self.slip_at_slave[c]) * p.slope * p.normal_force[c]).collect()
     }
 
     /// 1 / G_c = 1 / (b[s] + μ d[s]) per contact.
@@ -297,8 +303,7 @@ impl ModalFriction {
         let fm = coupled(&self.rows_mass);
         let fk = coupled(&self.rows_stiffness);
         let fc = coupled(&self.rows_damping(p));
-        let slope: Vec<f64> =
-            (0..m).map(|c| (1.0 - mu * g_inv[c] * self.reduced.slip_at_slave[c]) * p.slope * p.normal_force[c]).collect();
+        let slope = self.reduced.slope_terms(p, &g_inv);
         let mut damping = Mat::from_fn(k, k, |i, j| {
             (0..m).map(|c| self.influence[(i, c)] * slope[c] * self.influence[(j, c)]).sum::<f64>() - fc[(i, j)]
         });
@@ -315,18 +320,20 @@ impl ModalFriction {
     }
 
     /// The pencil in the factored form of [`LowRankPencil`], when the
-    /// coupling leaves it undamped: no damper group with a coefficient and
-    /// entries, no friction–velocity slope term.
+    /// coupling has no damper (none with a coefficient and entries); the
+    /// friction–velocity slope term is low-rank and kept.
     pub fn low_rank(&self, p: &Coupling) -> Result<Option<LowRankPencil>, ComplexError> {
         let g_inv = self.reduced.g_inverse(p)?;
         let damped = self.modal_damping.iter().zip(&self.rows_damping).zip(&p.damping).any(|((modal, rows), &c)| {
             c != 0.0 && (modal.norm_max() != 0.0 || rows.norm_max() != 0.0)
         });
-        if damped || p.normal_force.iter().any(|&n| p.slope * n != 0.0) {
+        if damped {
             return Ok(None);
         }
         let u = Mat::from_fn(self.influence.nrows(), self.influence.ncols(), |i, c| self.influence[(i, c)] * p.mu * g_inv[c]);
-        Ok(Some(LowRankPencil::new(self.omega2.clone(), u, self.rows_mass.clone(), self.rows_stiffness.clone())))
+        let slope = self.reduced.slope_terms(p, &g_inv);
+        let slope = slope.iter().any(|&x| x != 0.0).then(|| (self.influence.clone(), slope));
+        Ok(Some(LowRankPencil::new(self.omega2.clone(), u, self.rows_mass.clone(), self.rows_stiffness.clone(), slope)))
     }
 
     /// The normal contact force fluctuation ΔN at each contact for a mode
@@ -548,7 +555,7 @@ pub fn quadratic_eigenpairs(p: &QuadraticPencil, wanted: impl Fn(c64) -> bool) -
 }
 
 /// ±√(−s): the two λ of one eigenvalue s of M⁻¹K.
-pub(super) fn square_roots(s: c64) -> [c64; 2] {
+fn square_roots(s: c64) -> [c64; 2] {
     let l = (-s).sqrt();
     [l, -l]
 }
