@@ -12,7 +12,7 @@ use crate::output::{write_atomic, OutputError};
 use crate::solver::analysis::{Analysis, ComplexSolution};
 use crate::solver::model::{ContactPair, Model, Part};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
+use crate::solver::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters};
 use crate::solver::statics::StaticContactForces;
 
 /// Identifies the JSON layout; bumped when a field changes meaning.
@@ -30,6 +30,7 @@ struct SolutionFile<'a> {
     zeta_threshold: f64,
     statics: &'a StaticContactForces,
     projected_on: usize,
+    method: EigenMethod,
     eigenvalues: Vec<EigenvalueRow<'a>>,
     modes: Vec<ModeFile<'a>>,
     geometry: Geometry<'a>,
@@ -130,6 +131,7 @@ pub fn solution_json(path: &Path, analysis: &Analysis, solution: &ComplexSolutio
         zeta_threshold: zeta,
         statics: &model.static_problem.solve(solution.parameters.mu).unwrap_or(model.statics),
         projected_on: solution.projected_on,
+        method: solution.method,
         eigenvalues: solution
             .eigenvalues
             .iter()
