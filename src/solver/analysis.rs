@@ -92,12 +92,8 @@ impl Analysis {
             Shapes::All => true,
         };
         let modes = timings.time("mode shapes", || {
-            eigenvalues
-                .iter()
-                .zip(&modal)
-                .filter(|(e, _)| wanted(e))
-                .map(|(e, eta)| self.stability.expand(&self.model, &self.tied, parameters, e, eta))
-                .collect::<Result<Vec<_>, _>>()
+            let chosen: Vec<(&ComplexEigenvalue, &Col<c64>)> = eigenvalues.iter().zip(&modal).filter(|(e, _)| wanted(e)).collect();
+            self.stability.expand_all(&self.model, &self.tied, parameters, &chosen)
         })?;
         Ok(ComplexSolution {
             parameters: *parameters,

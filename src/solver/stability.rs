@@ -281,33 +281,56 @@ impl Stability {
         eigenvalue: &ComplexEigenvalue,
         eta: &Col<c64>,
     ) -> Result<ComplexMode, ComplexError> {
-        let lambda = eigenvalue.lambda();
+        let mut modes = self.expand_all(model, tied, params, &[(eigenvalue, eta)])?;
+        Ok(modes.remove(0))
+    }
+
+    /// [`Self::expand`] for several eigenpairs at once: one product of the
+    /// basis with all their vectors, so that the n × k basis is read once
+    /// rather than once per mode (a product with 2 columns is bound by
+    /// memory: 182 shapes took 3.8 s one by one).
+    pub fn expand_all(
+        &self,
+        model: &Model,
+        tied: &TiedSystem,
+        params: &SolveParameters,
+        pairs: &[(&ComplexEigenvalue, &Col<c64>)],
+    ) -> Result<Vec<ComplexMode>, ComplexError> {
         let phi = &self.basis.vectors;
-        if eta.nrows() != phi.ncols() {
+        if let Some((_, eta)) = pairs.iter().find(|(_, eta)| eta.nrows() != phi.ncols()) {
             return Err(ComplexError::BadCoupling(format!(
                 "a modal vector of {} entries for a basis of {}",
                 eta.nrows(),
                 phi.ncols()
             )));
         }
-        // u = T Φ [Re η, Im η]: one matrix product (Φ is column-major; a
+        let coupling = params.coupling(&self.statics)?;
+        let w = pairs.len();
+        // u = T Φ [Re η…, Im η…]: one matrix product (Φ is column-major; a
         // row-by-row sum would stride through all of it once per DOF).
-        let parts = Mat::from_fn(eta.nrows(), 2, |j, part| if part == 0 { eta[j].re } else { eta[j].im });
-        let q = phi * &parts;
-        let u = tied.reduction.expand(q.as_ref());
-        let mut shape: Vec<c64> = (0..model.ndof).map(|d| c64::new(u[(d, 0)], u[(d, 1)])).collect();
-        let scale = largest_translation(model, &shape);
-        let inverse = c64::new(1.0, 0.0) / scale;
-        for z in &mut shape {
-            *z *= inverse;
-        }
-        let normal = self.modal.normal_force_fluctuation(&params.coupling(&self.statics)?, lambda, eta)?;
-        Ok(ComplexMode {
-            eigenvalue: *eigenvalue,
-            location: self.locations(std::slice::from_ref(eta))[0],
-            normal_force: [normal[0] * inverse, normal[1] * inverse],
-            shape,
-        })
+        let parts = Mat::from_fn(phi.ncols(), 2 * w, |j, c| if c < w { pairs[c].1[j].re } else { pairs[c - w].1[j].im });
+        let u = tied.reduction.expand((phi * &parts).as_ref());
+        let etas: Vec<Col<c64>> = pairs.iter().map(|(_, eta)| (*eta).clone()).collect();
+        let locations = self.locations(&etas);
+        pairs
+            .iter()
+            .zip(locations)
+            .enumerate()
+            .map(|(c, ((eigenvalue, eta), location))| {
+                let mut shape: Vec<c64> = (0..model.ndof).map(|d| c64::new(u[(d, c)], u[(d, c + w)])).collect();
+                let inverse = c64::new(1.0, 0.0) / largest_translation(model, &shape);
+                for z in &mut shape {
+                    *z *= inverse;
+                }
+                let normal = self.modal.normal_force_fluctuation(&coupling, eigenvalue.lambda(), eta)?;
+                Ok(ComplexMode {
+                    eigenvalue: **eigenvalue,
+                    location,
+                    normal_force: [normal[0] * inverse, normal[1] * inverse],
+                    shape,
+                })
+            })
+            .collect()
     }
 }
 
