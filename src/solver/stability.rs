@@ -127,7 +127,8 @@ pub struct Eigenpairs {
 }
 
 /// The model's friction contacts in modal form, built once per set of normal
-/// modes; each solve then costs one small dense eigenproblem.
+/// modes; each solve then costs one small eigenproblem (the secular equation
+/// without dampers, dense QR with them).
 pub struct Stability {
     modal: ModalFriction,
     /// The projection basis: the tied normal modes, then (if the scenario
