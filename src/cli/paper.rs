@@ -227,9 +227,10 @@ fn published(label: &str, marks: &[Published]) -> Vec<(String, Vec<Published>)> 
 }
 
 /// The eigenvalues of every parameter set on one analysis, one after the
-/// other: each dense eigensolve already runs on every core (faer's global
-/// parallelism); in a rayon pool around them one of the two workers sat
-/// idle on the full model.
+/// other: each eigensolve already runs on every core (faer's global
+/// parallelism for the dense QR, rayon sweeps for the secular equation); in a
+/// rayon pool around the dense solves one of the two workers sat idle on the
+/// full model.
 fn solve_cases(analysis: &Analysis, sets: Vec<(String, SolveParameters)>) -> Result<Vec<Case>, String> {
     sets.into_iter()
         .map(|(label, p)| {
