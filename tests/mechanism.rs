@@ -2,7 +2,8 @@
 //! no instability without friction, unstable modes in the corrugation band at
 //! μ = 0.4, and fewer, weaker ones with the nominal sleeper damping. One set
 //! of normal modes serves them all: μ and damping enter only the projected
-//! low-rank friction terms and the modal damping.
+//! low-rank friction terms and the modal damping. One more test checks the
+//! wheelset's Craig–Bampton reduction against the whole tied system.
 
 use std::sync::OnceLock;
 
@@ -135,5 +136,44 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
             let relative = residual / ((l.norm_sqr() * norm_m + l.norm() * norm_c + norm_k) * eta.norm_l2());
             assert!(relative <= 1e-10, "{params:?}, {:.3} Hz: backward error {relative:e}", e.frequency_hz);
         }
+    }
+}
+
+/// The wheelset's Craig–Bampton reduction against the whole tied system
+/// solved directly (`analysis.wheelset_cutoff_factor = 0`, block Lanczos on
+/// all 37 759 DOFs): every flexible normal mode below the cutoff is an upper
+/// bound of the direct one (Rayleigh–Ritz) within 1e-5 relative, and the
+/// unstable eigenvalues at μ = 0.4 agree within 1e-5 in f and 5e-5 in ζ.
+/// (Measured: 2.7e-6 for the modes, 2.2e-7 and 3.0e-6 for the unstable ones.)
+#[test]
+fn craig_bampton_wheelset_matches_the_whole_tied_solve() {
+    let band = (20.0, 1200.0);
+    let reduced = curved();
+    assert!(reduced.normal.substructure.is_some(), "the curved scenario reduces its wheelset");
+    let whole = {
+        let s = Scenario::load(
+            &format!("{}/assets/curved-r300.toml", env!("CARGO_MANIFEST_DIR")),
+            &["analysis.wheelset_cutoff_factor=0".to_string()],
+        )
+        .unwrap();
+        Analysis::run(&s, &mut Timings::default()).unwrap()
+    };
+    assert!(whole.normal.substructure.is_none());
+    let (a, b) = (&reduced.normal.modes.eigenvalues, &whole.normal.modes.eigenvalues);
+    assert_eq!(a.len(), b.len(), "modes below the cutoff");
+    let one_hz = (2.0 * std::f64::consts::PI).powi(2);
+    for (j, (&cb, &direct)) in a.iter().zip(b).enumerate().filter(|(_, (_, &d))| d > one_hz) {
+        let relative = (cb.sqrt() - direct.sqrt()) / direct.sqrt();
+        assert!(relative > -1e-9 && relative < 1e-5, "mode {j}: {} Hz vs {} Hz", cb.sqrt() / 6.283, direct.sqrt() / 6.283);
+    }
+    let params = SolveParameters::from_scenario(&reduced.model.scenario);
+    let cb = reduced.stability.eigenvalues(&params, band).unwrap();
+    let direct = whole.stability.eigenvalues(&params, band).unwrap();
+    let unstable: Vec<_> = direct.iter().filter(|e| e.damping_ratio < UNSTABLE).collect();
+    assert!(!unstable.is_empty());
+    for e in unstable {
+        let near = cb.iter().min_by(|x, y| (x.lambda() - e.lambda()).norm().total_cmp(&(y.lambda() - e.lambda()).norm())).unwrap();
+        let (df, dz) = ((near.frequency_hz - e.frequency_hz).abs() / e.frequency_hz, (near.damping_ratio - e.damping_ratio).abs());
+        assert!(df < 1e-5 && dz < 5e-5, "direct {e:?}, reduced {near:?}");
     }
 }

@@ -146,11 +146,11 @@ impl Assembler {
             .zip(coefficients)
             .flat_map(|(group, c)| group.iter().filter(move |_| c != 0.0).map(move |t| Triplet::new(t.row, t.col, c * t.val)))
             .collect();
-        GlobalMatrices {
-            stiffness: build(&self.stiffness),
-            mass: build(&self.mass),
-            damping: build(&total),
-            damping_groups: self.damping.each_ref().map(|g| build(g)),
-        }
+        // The two large sorts (millions of solid-element triplets each) on separate cores.
+        let ((stiffness, mass), (damping, damping_groups)) = rayon::join(
+            || rayon::join(|| build(&self.stiffness), || build(&self.mass)),
+            || (build(&total), self.damping.each_ref().map(|g| build(g))),
+        );
+        GlobalMatrices { stiffness, mass, damping, damping_groups }
     }
 }

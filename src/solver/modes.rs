@@ -8,7 +8,9 @@ use faer::{ColRef, Mat};
 use rayon::prelude::*;
 
 use super::constraints::{ConstraintError, DofReduction};
-use super::eigen::{modes_below_with_report, EigenError, LanczosOptions, NormalModes, SolveReport};
+use super::eigen::{
+    modes_below_with_report, residual_modes, CraigBampton, EigenError, LanczosOptions, NormalModes, SolveReport,
+};
 use super::model::{Model, Part};
 use super::timings::Timings;
 
@@ -36,6 +38,19 @@ impl TiedSystem {
         })
     }
 
+    /// Per reduced DOF: whether it belongs to the wheelset (the component that
+    /// the Craig–Bampton reduction condenses).
+    pub fn wheelset_dofs(&self, model: &Model) -> Vec<bool> {
+        let parts = model.dof_parts();
+        let mut wheelset = vec![false; self.reduction.reduced_len()];
+        for d in 0..model.ndof {
+            if let Some(r) = self.reduction.identity_index(d) {
+                wheelset[r] = parts[d] == Part::Wheelset;
+            }
+        }
+        wheelset
+    }
+
     /// The mass matrix entries of one rail on the reduced DOFs. The mass
     /// matrix has no entries between parts (each element belongs to one
     /// part), and every rail DOF is either fixed or kept as it is by the tie
@@ -60,14 +75,52 @@ impl TiedSystem {
     }
 }
 
+/// The reduced pencils' slices: a Craig–Bampton pencil factorises in milliseconds, so smaller
+/// slices than the default (cheaper reorthogonalisation per mode) win: on the curved scenario
+/// 64 took 2.6 s against 3.3 s for 160.
+const REDUCED_MODES_PER_SLICE: usize = 64;
+
 /// Normal modes with their kinetic-energy shares.
 pub struct NormalModeAnalysis {
+    /// On the tied DOFs, M-orthonormal.
     pub modes: NormalModes,
     /// Where the eigen solver's time went (slices, factorisations).
     pub report: SolveReport,
+    /// The wheelset's Craig–Bampton reduction, when the scenario asks for it.
+    pub substructure: Option<Substructure>,
     /// Per mode: share of kinetic energy in [high rail, low rail, wheelset]
     /// (sums to 1).
     pub energy_shares: Vec<[f64; 3]>,
+}
+
+/// The tied system with its wheelset reduced (`analysis.wheelset_cutoff_factor`),
+/// and the normal modes in the reduced coordinates.
+pub struct Substructure {
+    pub reduction: CraigBampton,
+    pub modes: NormalModes,
+}
+
+impl std::fmt::Display for Substructure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let r = &self.reduction;
+        let s = &r.seconds;
+        writeln!(
+            f,
+            "wheelset reduction (Craig-Bampton): {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
+            r.interior_len(),
+            r.fixed_interface_modes,
+            r.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            r.interior_modes.eigenvalues.len() - r.fixed_interface_modes,
+            r.boundary_len(),
+            r.dim()
+        )?;
+        writeln!(
+            f,
+            "  split {:.3} s, interior modes with static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
+            s.split, s.interior, s.completion, s.assembly
+        )?;
+        write!(f, "interior {}", r.report)
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -76,22 +129,65 @@ pub enum ModesError {
     Constraint(#[from] ConstraintError),
     #[error("normal modes: {0}")]
     Eigen(#[from] EigenError),
+    #[error("wheelset reduction: {0}")]
+    Reduction(EigenError),
 }
 
 impl NormalModeAnalysis {
     pub fn run(model: &Model, tied: &TiedSystem, timings: &mut Timings) -> Result<Self, ModesError> {
         let options = LanczosOptions::default();
         let observer = timings.observer();
-        let on_slice = |done: usize, slices: usize| {
-            if let Some(tell) = &observer {
-                tell(&format!("normal modes: {done} of {slices} spectrum slices"));
+        let progress = |stage: &'static str| {
+            let observer = observer.clone();
+            move |done: usize, slices: usize| {
+                if let Some(tell) = &observer {
+                    tell(&format!("{stage}: {done} of {slices} spectrum slices"));
+                }
             }
         };
-        let (modes, report) = timings.time("normal modes", || {
-            modes_below_with_report(&tied.stiffness, &tied.mass, model.scenario.cutoff_omega2(), &options, &on_slice)
-        })?;
+        let cutoff = model.scenario.cutoff_omega2();
+        let (modes, report, substructure) = match model.scenario.wheelset_cutoff_omega2() {
+            None => {
+                let (modes, report) = timings.time("normal modes", || {
+                    modes_below_with_report(&tied.stiffness, &tied.mass, cutoff, &options, &progress("normal modes"))
+                })?;
+                (modes, report, None)
+            }
+            Some(interior_cutoff) => {
+                let wheelset = tied.wheelset_dofs(model);
+                let reduction = timings
+                    .time("wheelset reduction", || {
+                        let on_slice = progress("wheelset reduction");
+                        CraigBampton::new(&tied.stiffness, &tied.mass, &wheelset, interior_cutoff, &options, &on_slice)
+                    })
+                    .map_err(ModesError::Reduction)?;
+                let reduced_options = LanczosOptions { modes_per_slice: REDUCED_MODES_PER_SLICE, ..options };
+                let (reduced, report) = timings.time("normal modes", || {
+                    let on_slice = progress("normal modes");
+                    modes_below_with_report(&reduction.stiffness, &reduction.mass, cutoff, &reduced_options, &on_slice)
+                })?;
+                let vectors = timings.time("mode expansion", || reduction.expand(reduced.vectors.as_ref()));
+                let modes = NormalModes { eigenvalues: reduced.eigenvalues.clone(), vectors };
+                (modes, report, Some(Substructure { reduction, modes: reduced }))
+            }
+        };
         let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes.vectors));
-        Ok(NormalModeAnalysis { modes, report, energy_shares })
+        Ok(NormalModeAnalysis { modes, report, substructure, energy_shares })
+    }
+
+    /// The residual-flexibility Ritz pairs of `loads` (columns on the tied
+    /// DOFs) that complete the modes (`eigen::residual_modes`), found on the
+    /// reduced pencil when the wheelset is reduced: its constraint modes
+    /// carry the static response to loads at the contacts exactly.
+    pub fn static_corrections(&self, tied: &TiedSystem, loads: &Mat<f64>, shift: f64) -> Result<NormalModes, EigenError> {
+        match &self.substructure {
+            None => residual_modes(&tied.stiffness, &tied.mass, &self.modes, loads, shift),
+            Some(Substructure { reduction, modes }) => {
+                let reduced_loads = reduction.project(loads.as_ref());
+                let extra = residual_modes(&reduction.stiffness, &reduction.mass, modes, &reduced_loads, shift)?;
+                Ok(NormalModes { vectors: reduction.expand(extra.vectors.as_ref()), eigenvalues: extra.eigenvalues })
+            }
+        }
     }
 
     pub fn frequencies_hz(&self) -> Vec<f64> {

@@ -174,6 +174,11 @@ pub struct Analysis {
     /// friction terms (residual flexibility). Off, the projection is on the
     /// normal modes alone, as ABAQUS's complex frequency step does.
     pub static_correction: bool,
+    /// Craig–Bampton reduction of the wheelset before the normal-mode solve:
+    /// its fixed-interface modes up to this multiple of `cutoff_hz`, with the
+    /// residual flexibility of the rest (`eigen::CraigBampton`). 0 solves the
+    /// tied system whole.
+    pub wheelset_cutoff_factor: f64,
 }
 
 /// Every input of one analysis. Field names are the dotted keys of `--set`.
@@ -291,6 +296,13 @@ impl Scenario {
         if !(0.0..0.5).contains(&self.material.poisson_ratio) {
             return field("material.poisson_ratio", format!("must lie in [0, 0.5), got {}", self.material.poisson_ratio));
         }
+        let factor = self.analysis.wheelset_cutoff_factor;
+        if !(factor == 0.0 || (factor.is_finite() && factor >= 1.0)) {
+            return field(
+                "analysis.wheelset_cutoff_factor",
+                format!("must be 0 (no reduction) or at least 1 (modes up to that multiple of cutoff_hz), got {factor}"),
+            );
+        }
         if self.mesh.wheel_circumferential_divisions < 8 || self.mesh.wheel_circumferential_divisions % 2 != 0 {
             return field(
                 "mesh.wheel_circumferential_divisions",
@@ -338,6 +350,12 @@ impl Scenario {
     /// Normal-mode cutoff as ω², (rad/s)².
     pub fn cutoff_omega2(&self) -> f64 {
         (2.0 * std::f64::consts::PI * self.analysis.cutoff_hz).powi(2)
+    }
+
+    /// The wheelset's fixed-interface mode cutoff as ω², or None without reduction.
+    pub fn wheelset_cutoff_omega2(&self) -> Option<f64> {
+        let factor = self.analysis.wheelset_cutoff_factor;
+        (factor > 0.0).then(|| factor * factor * self.cutoff_omega2())
     }
 }
 

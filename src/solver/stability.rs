@@ -12,7 +12,7 @@ use super::complex::{
     damping_ratio, modal_matrix, quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, ComplexError,
     Coupling, FrictionContact, FullMatrices, ModalFriction, QuadraticPencil, ReducedFriction, ReducedSystem,
 };
-use super::eigen::{residual_modes, EigenError, NormalModes};
+use super::eigen::{EigenError, NormalModes};
 use super::model::{Model, Part};
 use super::modes::{NormalModeAnalysis, TiedSystem};
 use super::scenario::Scenario;
@@ -158,7 +158,7 @@ impl Stability {
             // Below the lowest mode: the tied system keeps the wheelset's free spin at 0 Hz.
             let shift = -(2.0 * std::f64::consts::PI * 10.0f64).powi(2);
             let loads = reduced.directions(tied.reduction.reduced_len());
-            let extra = residual_modes(&tied.stiffness, &tied.mass, &analysis.modes, &loads, shift)?;
+            let extra = analysis.static_corrections(tied, &loads, shift)?;
             basis.eigenvalues.extend(&extra.eigenvalues);
             basis.vectors = faer::concat![[basis.vectors, extra.vectors]];
         }

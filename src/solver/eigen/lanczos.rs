@@ -19,8 +19,9 @@
 use std::time::Instant;
 
 use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
+use super::dense::symmetric_eigen;
 use super::ldlt::{ShiftInverter, ShiftedLdlt};
 use super::pencil::Pencil;
 use super::EigenError;
@@ -33,6 +34,9 @@ const DEFICIENT: f64 = 1e-12;
 const WEAK: f64 = 1e-3;
 /// Basis size per run: this many vectors per wanted pair (plus two blocks), before restarting.
 const BASIS_PER_MODE: usize = 3;
+/// ... but at least this many blocks: with fewer, the thick restarts of a slice of a few modes
+/// among close neighbours stalled (a fixed chain's slice of 18 found 2 with 8 blocks).
+const MIN_BASIS_BLOCKS: usize = 16;
 /// An eigenvalue this much closer to σ than the slice edge (in θ = 1/(λ − σ)) would leave the
 /// others below rounding level: σ is moved instead.
 const SHIFT_TOO_CLOSE: f64 = 1e3;
@@ -248,7 +252,7 @@ impl SliceSolver<'_, '_> {
         let room = n - self.locked.values.len();
         let b = self.params.block_size.min(room);
         let needed = self.slice.expected - self.locked.values.len();
-        let cap = room.min((BASIS_PER_MODE * needed + 2 * b).max(8 * b)) / b * b;
+        let cap = room.min((BASIS_PER_MODE * needed + 2 * b).max(MIN_BASIS_BLOCKS * b)) / b * b;
         let mut basis =
             Basis { q: Mat::zeros(n, cap), mq: Mat::zeros(n, cap), t: Mat::zeros(cap, cap), dim: b, block: 0 };
         let none = basis.q.as_ref().subcols(0, 0);
@@ -515,7 +519,7 @@ impl SliceSolver<'_, '_> {
                 let mut removed_now = vec![0.0; bw];
                 self.project_out(&mut w, self.locked.x.as_ref(), self.locked.mx.as_ref(), &mut removed_now, None);
                 self.project_out(&mut w, q, mq, &mut removed_now, coefficients.as_deref_mut());
-                self.pencil.mul_m(w.as_ref(), mw.as_mut());
+                self.pencil.mul_m(w.as_ref(), mw.as_mut(), Par::Seq);
                 gram = mul_tn(w.as_ref(), mw.as_ref(), self.par);
                 removed.iter_mut().zip(&removed_now).for_each(|(total, now)| *total += now);
                 // What is left against what this pass removed (Pythagoras: together, the M-norm² before it).
@@ -589,22 +593,6 @@ impl SliceSolver<'_, '_> {
     }
 }
 
-/// Eigenvalues (ascending) and orthonormal eigenvectors of a small symmetric matrix. The matrix
-/// is scaled to unit largest entry first: faer's dense solver converges to an absolute rather
-/// than relative threshold, and the projected matrices here have entries of order 1/(λ − σ),
-/// far below 1 (unscaled, T S − S Θ came out ~1e-9 ‖T‖).
-fn symmetric_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), EigenError> {
-    let scale = a.norm_max();
-    if !(scale > 0.0) {
-        return Ok((vec![0.0; a.nrows()], Mat::identity(a.nrows(), a.ncols())));
-    }
-    let scaled = Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] / scale);
-    let evd = scaled
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| EigenError::NotConverged(format!("dense symmetric eigenproblem: {e:?}")))?;
-    Ok(((0..a.nrows()).map(|i| evd.S()[i] * scale).collect(), evd.U().to_owned()))
-}
-
 /// a b with the given parallelism (faer's `*` would use the global setting, i.e. all cores, which
 /// fights the slice threads).
 fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
@@ -628,23 +616,3 @@ fn add_to(mut total: MatMut<'_, f64>, c: MatRef<'_, f64>) {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// faer's dense symmetric solver loses relative accuracy on matrices with small entries (on a
-    /// random 200×200 matrix scaled by 1e-8: ‖AU − US‖ ≈ 1e-8 ‖A‖); the scaled wrapper must not.
-    /// Independent check: the eigen-equation residual itself.
-    #[test]
-    fn symmetric_eigen_is_accurate_for_tiny_entries() {
-        let n = 120;
-        let mut rng = Random::new(3);
-        let b = Mat::from_fn(n, n, |_, _| rng.uniform() - 0.5);
-        let a = Mat::from_fn(n, n, |i, j| 1e-10 * (b[(i, j)] + b[(j, i)]));
-        let (values, vectors) = symmetric_eigen(a.as_ref()).unwrap();
-        let lambda = Mat::from_fn(n, n, |i, j| if i == j { values[i] } else { 0.0 });
-        let residual = &a * &vectors - &vectors * &lambda;
-        assert!(residual.norm_max() < 1e-13 * a.norm_max(), "{:e}", residual.norm_max() / a.norm_max());
-        assert!(values.windows(2).all(|w| w[0] <= w[1]));
-    }
-}

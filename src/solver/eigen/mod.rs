@@ -6,6 +6,8 @@
 //!   each slice is solved by shift-invert block Lanczos about a shift inside it, slices in parallel.
 //!   A slice whose Lanczos run does not find exactly its Sturm count is an error, never a warning;
 //!   [`verify_sturm`] repeats the global check on any result.
+//! - [`CraigBampton`]: a component (the meshed wheelset) reduced to its boundary and its
+//!   fixed-interface modes, so that [`modes_below`] solves a much smaller pencil.
 //! - [`residual_modes`]: static-correction Ritz vectors that complete a truncated modal basis for
 //!   given loads.
 pub mod dense;
@@ -14,11 +16,13 @@ mod ldlt;
 mod pencil;
 mod residual;
 mod slicing;
+mod substructure;
 #[cfg(test)]
 mod test_problems;
 
 pub use ldlt::count_below;
 pub use residual::residual_modes;
+pub use substructure::CraigBampton;
 pub use slicing::{
     modes_below, modes_below_with_report, verify_sturm, LanczosOptions, NormalModes, SliceReport, SolveReport,
 };

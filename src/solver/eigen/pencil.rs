@@ -3,7 +3,8 @@
 //! on which every K − σM is factorised with one symbolic analysis.
 
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, MatRef};
+use faer::{Mat, MatMut, MatRef, Par};
+use rayon::prelude::*;
 
 use super::EigenError;
 
@@ -135,14 +136,38 @@ impl<'a> Pencil<'a> {
         self.k_norm / self.m_norm
     }
 
-    /// y = K x.
-    pub fn mul_k(&self, x: MatRef<'_, f64>, y: MatMut<'_, f64>) {
-        symmetric_mul(self.k, x, y);
+    /// y = K x; `par` splits the columns of x between threads.
+    pub fn mul_k(&self, x: MatRef<'_, f64>, y: MatMut<'_, f64>, par: Par) {
+        parallel_columns(self.k, x, y, par);
     }
 
-    /// y = M x.
-    pub fn mul_m(&self, x: MatRef<'_, f64>, y: MatMut<'_, f64>) {
-        symmetric_mul(self.m, x, y);
+    /// y = M x; `par` splits the columns of x between threads.
+    pub fn mul_m(&self, x: MatRef<'_, f64>, y: MatMut<'_, f64>, par: Par) {
+        parallel_columns(self.m, x, y, par);
+    }
+}
+
+/// [`symmetric_mul`] on `par`'s threads, each taking a contiguous block of columns (the product
+/// is a gather per row, sequential by nature; wide x, as static responses are, splits well).
+fn parallel_columns(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>, par: Par) {
+    let threads = par.degree().min(x.ncols());
+    if threads <= 1 {
+        return symmetric_mul(a, x, y);
+    }
+    let width = x.ncols().div_ceil(threads);
+    let blocks: Vec<Mat<f64>> = (0..x.ncols())
+        .step_by(width)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|first| {
+            let cols = width.min(x.ncols() - first);
+            let mut block = Mat::zeros(x.nrows(), cols);
+            symmetric_mul(a, x.subcols(first, cols), block.as_mut());
+            block
+        })
+        .collect();
+    for (i, block) in blocks.iter().enumerate() {
+        y.as_mut().subcols_mut(i * width, block.ncols()).copy_from(block);
     }
 }
 
@@ -238,11 +263,13 @@ mod tests {
         let pencil = Pencil::new(&k, &m).unwrap();
         let x = Mat::from_fn(4, 3, |i, j| (i * 3 + j) as f64 - 4.0);
         let mut y = Mat::zeros(4, 3);
-        pencil.mul_k(x.as_ref(), y.as_mut());
-        let expected = k.to_dense() * &x;
-        assert!((&y - &expected).norm_max() < 1e-14);
-        pencil.mul_m(x.as_ref(), y.as_mut());
-        assert!((&y - m.to_dense() * &x).norm_max() < 1e-14);
+        for par in [Par::Seq, Par::rayon(2)] {
+            pencil.mul_k(x.as_ref(), y.as_mut(), par);
+            let expected = k.to_dense() * &x;
+            assert!((&y - &expected).norm_max() < 1e-14);
+            pencil.mul_m(x.as_ref(), y.as_mut(), par);
+            assert!((&y - m.to_dense() * &x).norm_max() < 1e-14);
+        }
         // The shared lower pattern holds K − σM exactly.
         let sigma = 0.5;
         let values = pencil.shifted_lower_values(sigma);

@@ -9,16 +9,18 @@
 //! augmented basis [Φ, S Y] still diagonalises K and M: everything built on
 //! normal modes takes it unchanged.
 
-use faer::{Mat, Par, Side};
 use faer::sparse::SparseColMat;
+use faer::{Mat, Par};
 
+use super::dense::{symmetric_eigen, symmetric_part};
 use super::ldlt::ShiftInverter;
 use super::pencil::Pencil;
 use super::{EigenError, NormalModes};
 
-/// A correction vector whose M-norm falls below this fraction of its norm
-/// before orthogonalisation lies in the span of the modes and is dropped.
-const DROP: f64 = 1e-8;
+/// A combination of the correction vectors whose M-norm falls below this
+/// fraction of its norm before orthogonalisation lies in the span of the
+/// modes (or of the other corrections) and is dropped.
+const DROP: f64 = 1e-6;
 
 /// The residual-flexibility Ritz pairs for the columns of `loads`, shift
 /// `sigma` below the lowest eigenvalue (K may be singular). Returns at most
@@ -35,47 +37,55 @@ pub fn residual_modes(
     let par = Par::rayon(0);
     let mut s = loads.clone();
     inverter.factorize(sigma, par)?.solve_in_place(s.as_mut(), par);
-    let phi = &modes.vectors;
-    let mut ms = Mat::zeros(s.nrows(), s.ncols());
-    // Twice, as classical Gram–Schmidt needs for orthogonality to round-off.
-    for _ in 0..2 {
-        pencil.mul_m(s.as_ref(), ms.as_mut());
-        let c = phi.transpose() * &ms;
-        s -= phi * &c;
-    }
-    pencil.mul_m(s.as_ref(), ms.as_mut());
-    let mut kept: Vec<Vec<f64>> = Vec::new();
-    let mut kept_m: Vec<Vec<f64>> = Vec::new();
-    for j in 0..s.ncols() {
-        let mut v: Vec<f64> = s.col(j).iter().copied().collect();
-        let mut mv: Vec<f64> = ms.col(j).iter().copied().collect();
-        let before = dot(&v, &mv).max(0.0).sqrt();
-        for (u, mu) in kept.iter().zip(&kept_m) {
-            let c = dot(&v, mu);
-            v.iter_mut().zip(u).for_each(|(x, y)| *x -= c * y);
-            mv.iter_mut().zip(mu).for_each(|(x, y)| *x -= c * y);
-        }
-        let norm = dot(&v, &mv).max(0.0).sqrt();
-        if norm > DROP * before && norm > 0.0 {
-            v.iter_mut().for_each(|x| *x /= norm);
-            mv.iter_mut().for_each(|x| *x /= norm);
-            kept.push(v);
-            kept_m.push(mv);
-        }
-    }
-    let n = s.nrows();
-    let basis = Mat::from_fn(n, kept.len(), |i, j| kept[j][i]);
-    let mut kb = Mat::zeros(n, kept.len());
-    pencil.mul_k(basis.as_ref(), kb.as_mut());
-    let reduced = basis.transpose() * &kb;
-    let reduced = Mat::from_fn(reduced.nrows(), reduced.ncols(), |i, j| 0.5 * (reduced[(i, j)] + reduced[(j, i)]));
-    let evd = reduced
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| EigenError::NotConverged(format!("residual-flexibility Ritz problem: {e:?}")))?;
-    let eigenvalues: Vec<f64> = (0..kept.len()).map(|i| evd.S()[i]).collect();
-    Ok(NormalModes { eigenvalues, vectors: &basis * evd.U() })
+    ritz_completion(&pencil, modes, s)
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// The Ritz pairs of the pencil in span(`s`) M-orthogonal to `modes`: the
+/// columns of `s` (the solved static responses) M-orthogonalised against the
+/// modes, M-orthonormalised among themselves (dropping the dependent
+/// combinations), then diagonalised on K. Dense blocks throughout, so that
+/// hundreds of columns cost a few matrix products.
+pub(crate) fn ritz_completion(pencil: &Pencil<'_>, modes: &NormalModes, mut s: Mat<f64>) -> Result<NormalModes, EigenError> {
+    let par = Par::rayon(0);
+    let n = s.nrows();
+    let phi = &modes.vectors;
+    let mut ms = Mat::zeros(n, s.ncols());
+    pencil.mul_m(s.as_ref(), ms.as_mut(), par);
+    // With fewer modes than corrections, MΦ is formed once and M S is kept up to date by dense
+    // updates; otherwise M S is recomputed after each projection (the cheaper of the two).
+    let m_phi = (phi.ncols() <= s.ncols()).then(|| {
+        let mut m_phi = Mat::zeros(n, phi.ncols());
+        pencil.mul_m(phi.as_ref(), m_phi.as_mut(), par);
+        m_phi
+    });
+    // Unit M-norm columns, so that the Gram matrix below measures what survives the projection.
+    for j in 0..s.ncols() {
+        let norm = s.col(j).transpose() * ms.col(j);
+        if norm > 0.0 {
+            let scale = 1.0 / norm.sqrt();
+            s.col_mut(j).iter_mut().for_each(|x| *x *= scale);
+            ms.col_mut(j).iter_mut().for_each(|x| *x *= scale);
+        }
+    }
+    // Project out Φ, then M-orthonormalise by the Gram matrix's eigenvectors; the second round
+    // restores orthogonality to Φ and among the columns to round-off (classical Gram–Schmidt
+    // needs two passes).
+    for round in 0..2 {
+        let c = phi.transpose() * &ms;
+        s -= phi * &c;
+        match &m_phi {
+            Some(m_phi) => ms -= m_phi * &c,
+            None => pencil.mul_m(s.as_ref(), ms.as_mut(), par),
+        }
+        let (gram, vectors) = symmetric_eigen((symmetric_part(s.transpose() * &ms)).as_ref())?;
+        let floor = if round == 0 { DROP * DROP } else { 0.0 };
+        let kept: Vec<usize> = (0..gram.len()).filter(|&i| gram[i] > floor).collect();
+        let scaled = Mat::from_fn(gram.len(), kept.len(), |i, c| vectors[(i, kept[c])] / gram[kept[c]].sqrt());
+        s = &s * &scaled;
+        ms = &ms * &scaled;
+    }
+    let mut ks = Mat::zeros(n, s.ncols());
+    pencil.mul_k(s.as_ref(), ks.as_mut(), par);
+    let (eigenvalues, vectors) = symmetric_eigen(symmetric_part(s.transpose() * &ks).as_ref())?;
+    Ok(NormalModes { eigenvalues, vectors: &s * &vectors })
 }

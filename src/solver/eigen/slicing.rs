@@ -351,8 +351,8 @@ fn check_residuals(
         let width = RESIDUAL_CHUNK.min(count - start);
         let x: MatRef<'_, f64> = solution.vectors.as_ref().subcols(start, width);
         let (mut kx, mut mx) = (Mat::zeros(n, width), Mat::zeros(n, width));
-        pencil.mul_k(x, kx.as_mut());
-        pencil.mul_m(x, mx.as_mut());
+        pencil.mul_k(x, kx.as_mut(), Par::Seq);
+        pencil.mul_m(x, mx.as_mut(), Par::Seq);
         for j in 0..width {
             let lambda = solution.eigenvalues[start + j];
             let residual = (0..n).map(|i| (kx[(i, j)] - lambda * mx[(i, j)]).powi(2)).sum::<f64>().sqrt()
@@ -478,6 +478,24 @@ mod tests {
 
     fn modes_cutoff(modes: &NormalModes) -> f64 {
         modes.eigenvalues.last().copied().unwrap_or(0.0) * (1.0 + 1e-12)
+    }
+
+    /// Small slices (a Craig–Bampton interior's few modes): a fixed chain's 62 modes below the
+    /// cutoff in slices of about 20 and 40, each to 1e-9 of the closed form. A slice of 18 modes
+    /// used to stall with a basis of 8 blocks (found 2 of 18); the basis now has at least 16.
+    #[test]
+    fn small_slices_match_closed_form_chain() {
+        let problem = chain(898, ChainEnds::Fixed);
+        let cutoff = problem.cutoff_keeping(62);
+        for modes_per_slice in [20, 40] {
+            let options = LanczosOptions { modes_per_slice, ..Default::default() };
+            let (modes, report) = modes_below_with_report(&problem.k, &problem.m, cutoff, &options, &|_, _| {}).unwrap();
+            assert!(report.slices.len() > 1);
+            assert_eq!(modes.eigenvalues.len(), 62);
+            for (j, &l) in modes.eigenvalues.iter().enumerate() {
+                assert!((l - problem.eigenvalue(j)).abs() <= 1e-9 * problem.eigenvalue(j), "mode {j}");
+            }
+        }
     }
 
     /// Fixed–fixed spring–mass chain, closed form ω_j² = 4 k/m sin²(jπ/(2(n+1))): 300 of 2000
