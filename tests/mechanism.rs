@@ -149,7 +149,7 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 fn craig_bampton_wheelset_matches_the_whole_tied_solve() {
     let band = (20.0, 1200.0);
     let reduced = curved();
-    assert!(reduced.normal.substructure.is_some(), "the curved scenario reduces its wheelset");
+    assert!(reduced.normal.modes.map.is_some(), "the curved scenario reduces its wheelset");
     let whole = {
         let s = Scenario::load(
             &format!("{}/assets/curved-r300.toml", env!("CARGO_MANIFEST_DIR")),
@@ -158,8 +158,8 @@ fn craig_bampton_wheelset_matches_the_whole_tied_solve() {
         .unwrap();
         Analysis::run(&s, &mut Timings::default()).unwrap()
     };
-    assert!(whole.normal.substructure.is_none());
-    let (a, b) = (&reduced.normal.modes.eigenvalues, &whole.normal.modes.eigenvalues);
+    assert!(whole.normal.modes.map.is_none());
+    let (a, b) = (&reduced.normal.modes.modes.eigenvalues, &whole.normal.modes.modes.eigenvalues);
     assert_eq!(a.len(), b.len(), "modes below the cutoff");
     let one_hz = (2.0 * std::f64::consts::PI).powi(2);
     for (j, (&cb, &direct)) in a.iter().zip(b).enumerate().filter(|(_, (_, &d))| d > one_hz) {

@@ -72,7 +72,7 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         .enumerate()
         .map(|(i, (&f, s))| ModeRow { index: i + 1, frequency_hz: f, high_rail: s[0], low_rail: s[1], wheelset: s[2] })
         .collect();
-    let counted = if analysis.substructure.is_some() { " of the wheelset-reduced pencil" } else { "" };
+    let counted = if analysis.modes.map.is_some() { " of the wheelset-reduced pencil" } else { "" };
     say!(
         "\n{} normal modes below {:.0} Hz (Sturm count{counted} confirmed); kinetic energy shares:",
         rows.len(),
@@ -109,8 +109,8 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             say!("  {:<18} {:>9.3} s", stage, d.as_secs_f64());
         }
         say!("  {:<18} {:>9.3} s", "total", timings.total().as_secs_f64());
-        if let Some(substructure) = &analysis.substructure {
-            say!("\n{substructure}");
+        if let Some(reduction) = &analysis.modes.map {
+            say!("\nwheelset {reduction}");
         }
         say!("\n{}", analysis.report);
     }

@@ -32,7 +32,8 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{c64, Col, Mat};
 
 use super::constraints::{DofReduction, LinearConstraint};
-use super::eigen::{EigenError, NormalModes};
+use super::basis::ModalBasis;
+use super::eigen::EigenError;
 use super::secular::LowRankPencil;
 
 /// One friction contact: its normal-gap and slip functionals on the full
@@ -255,18 +256,31 @@ pub enum ComplexError {
 impl ModalFriction {
     /// Projects the elimination onto `modes`; `damping_groups` are the tied
     /// Tᵀ C_g T.
-    pub fn new(reduced: ReducedFriction, damping_groups: &[SparseColMat<usize, f64>], modes: &NormalModes) -> Self {
-        let phi = &modes.vectors;
-        let k = phi.ncols();
-        let project = |v: &SparseVector| -> Vec<f64> { (0..k).map(|j| v.iter().map(|&(r, x)| x * phi[(r, j)]).sum()).collect() };
+    pub fn new(reduced: ReducedFriction, damping_groups: &[SparseColMat<usize, f64>], basis: &ModalBasis) -> Self {
+        // Every DOF the sparse rows touch, and Φ's rows there, formed once.
+        let mut dofs: Vec<usize> = std::iter::once(&reduced.slip)
+            .chain([&reduced.rows_mass, &reduced.rows_stiffness])
+            .chain(&reduced.rows_damping)
+            .flatten()
+            .flatten()
+            .map(|&(r, _)| r)
+            .collect();
+        dofs.sort_unstable();
+        dofs.dedup();
+        let phi = basis.rows(&dofs);
+        let k = basis.len();
+        let project = |v: &SparseVector| -> Vec<f64> {
+            let row = |r: usize| dofs.binary_search(&r).expect("every touched DOF has its row");
+            (0..k).map(|j| v.iter().map(|&(r, x)| x * phi[(row(r), j)]).sum()).collect()
+        };
         let rows = |vectors: &[SparseVector]| {
             let projected: Vec<Vec<f64>> = vectors.iter().map(project).collect();
             Mat::from_fn(vectors.len(), k, |c, j| projected[c][j])
         };
         let slip = rows(&reduced.slip);
         ModalFriction {
-            omega2: modes.eigenvalues.clone(),
-            modal_damping: damping_groups.iter().map(|g| modal_matrix(g, phi)).collect(),
+            omega2: basis.modes.eigenvalues.clone(),
+            modal_damping: damping_groups.iter().map(|g| basis.project(g)).collect(),
             influence: slip.transpose().to_owned(),
             rows_mass: rows(&reduced.rows_mass),
             rows_stiffness: rows(&reduced.rows_stiffness),
@@ -352,32 +366,6 @@ impl ModalFriction {
             })
             .collect())
     }
-}
-
-/// Φᵀ A Φ for a sparse symmetric A, reading only the rows of Φ where A has
-/// entries (the dampers touch a few thousand of the model's DOFs).
-pub(super) fn modal_matrix(a: &SparseColMat<usize, f64>, phi: &Mat<f64>) -> Mat<f64> {
-    let sym = a.symbolic();
-    let k = phi.ncols();
-    let touched: Vec<usize> = (0..a.ncols()).filter(|&c| sym.col_ptr()[c + 1] > sym.col_ptr()[c]).collect();
-    if touched.is_empty() {
-        return Mat::zeros(k, k);
-    }
-    let mut local = vec![usize::MAX; a.ncols()];
-    for (i, &c) in touched.iter().enumerate() {
-        local[c] = i;
-    }
-    let phi_s = Mat::from_fn(touched.len(), k, |i, j| phi[(touched[i], j)]);
-    let mut a_phi = Mat::<f64>::zeros(touched.len(), k);
-    for (ci, &col) in touched.iter().enumerate() {
-        for p in sym.col_ptr()[col]..sym.col_ptr()[col + 1] {
-            let (row, v) = (local[sym.row_idx()[p]], a.val()[p]);
-            for j in 0..k {
-                a_phi[(row, j)] += v * phi_s[(ci, j)];
-            }
-        }
-    }
-    phi_s.transpose() * &a_phi
 }
 
 /// Relative backward error ‖P(λ)η‖ / ((|λ|²‖M‖ + |λ|‖C‖ + ‖K‖) ‖η‖) above
@@ -689,6 +677,7 @@ mod tests {
         }
     }
     use super::*;
+    use crate::solver::eigen::NormalModes;
     use crate::solver::eigen::dense::generalized_symmetric;
     use crate::solver::two_dof::TwoDofModel as TwoDof;
 
@@ -721,7 +710,7 @@ mod tests {
 
         /// The code path up to the projection: sparse full matrices, the tie
         /// eliminated by DofReduction, all normal modes, the modal friction.
-        fn projected(&self, a: f64) -> (ModalFriction, NormalModes, DofReduction) {
+        fn projected(&self, a: f64) -> (ModalFriction, ModalBasis, DofReduction) {
             let sparse = |entries: &[(usize, usize, f64)]| {
                 let t: Vec<_> = entries.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
                 SparseColMat::try_new_from_triplets(3, 3, &t).unwrap()
@@ -737,7 +726,7 @@ mod tests {
             let (kt, mt) = (reduction.reduce(&k), reduction.reduce(&m));
             let dense = |a: &SparseColMat<usize, f64>| a.to_dense();
             let (values, vectors) = generalized_symmetric(&dense(&kt), &dense(&mt)).unwrap();
-            let modes = NormalModes { eigenvalues: values, vectors };
+            let modes = ModalBasis { modes: NormalModes { eigenvalues: values, vectors }, map: None };
             let full = FullMatrices { stiffness: &k, mass: &m, damping_groups: std::slice::from_ref(&c) };
             let contacts = [FrictionContact { gap: &gap, slip: &slip }];
             let reduced = ReducedFriction::new(&full, &reduction, &contacts);
@@ -763,7 +752,7 @@ mod tests {
             assert_eq!(from_eigen_solve.len(), 4);
             for (lambda, eta) in by_inverse_iteration.chain(from_eigen_solve) {
                 let dn = modal.normal_force_fluctuation(&coupling, lambda, &eta).unwrap()[0];
-                let q: Vec<c64> = (0..2).map(|r| (0..2).map(|j| eta[j] * modes.vectors[(r, j)]).sum()).collect();
+                let q: Vec<c64> = (0..2).map(|r| (0..2).map(|j| eta[j] * modes.modes.vectors[(r, j)]).sum()).collect();
                 let expand = |part: fn(&c64) -> f64| {
                     let v = Mat::from_fn(2, 1, |r, _| part(&q[r]));
                     reduction.expand(v.as_ref())

@@ -4,11 +4,13 @@
 //! section and wheelset geometry → element matrices (Timoshenko beams for the
 //! rails, quadratic solids for the wheelset) → contact directions and the
 //! static contact forces → global assembly and the contact ties → the eigen
-//! solvers → the normal modes of the tied system (`modes`) → the friction
+//! solvers → the normal modes of the tied system (`modes`, kept as a
+//! projection basis by `basis`) → the friction
 //! coupling and complex eigenvalues (`complex`, its undamped fast path
 //! `secular`, and `stability`).
 pub mod analysis;
 pub mod assembly;
+pub mod basis;
 pub mod beam;
 pub mod constraints;
 pub mod complex;

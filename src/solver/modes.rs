@@ -3,10 +3,12 @@
 //! with each mode's share of kinetic energy in the high rail, the low rail and
 //! the wheelset.
 
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{ColRef, Mat};
-use rayon::prelude::*;
+use std::sync::Arc;
 
+use faer::sparse::{SparseColMat, Triplet};
+use faer::Mat;
+
+use super::basis::ModalBasis;
 use super::constraints::{ConstraintError, DofReduction};
 use super::eigen::{
     modes_below_with_report, residual_modes, CraigBampton, EigenError, LanczosOptions, NormalModes, SolveReport,
@@ -30,12 +32,12 @@ impl TiedSystem {
         let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &model.contact_ties(), |d| {
             parts[d] == Part::Wheelset
         })?;
-        Ok(TiedSystem {
-            stiffness: reduction.reduce(&model.matrices.stiffness),
-            mass: reduction.reduce(&model.matrices.mass),
-            damping_groups: model.matrices.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
-            reduction,
-        })
+        let m = &model.matrices;
+        let ((stiffness, mass), damping_groups) = rayon::join(
+            || rayon::join(|| reduction.reduce(&m.stiffness), || reduction.reduce(&m.mass)),
+            || m.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
+        );
+        Ok(TiedSystem { stiffness, mass, damping_groups, reduction })
     }
 
     /// Per reduced DOF: whether it belongs to the wheelset (the component that
@@ -82,45 +84,14 @@ const REDUCED_MODES_PER_SLICE: usize = 64;
 
 /// Normal modes with their kinetic-energy shares.
 pub struct NormalModeAnalysis {
-    /// On the tied DOFs, M-orthonormal.
-    pub modes: NormalModes,
+    /// The modes, M-orthonormal on the tied DOFs; in the wheelset's
+    /// Craig–Bampton coordinates when the scenario reduces it (`modes.map`).
+    pub modes: ModalBasis,
     /// Where the eigen solver's time went (slices, factorisations).
     pub report: SolveReport,
-    /// The wheelset's Craig–Bampton reduction, when the scenario asks for it.
-    pub substructure: Option<Substructure>,
     /// Per mode: share of kinetic energy in [high rail, low rail, wheelset]
     /// (sums to 1).
     pub energy_shares: Vec<[f64; 3]>,
-}
-
-/// The tied system with its wheelset reduced (`analysis.wheelset_cutoff_factor`),
-/// and the normal modes in the reduced coordinates.
-pub struct Substructure {
-    pub reduction: CraigBampton,
-    pub modes: NormalModes,
-}
-
-impl std::fmt::Display for Substructure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let r = &self.reduction;
-        let s = &r.seconds;
-        writeln!(
-            f,
-            "wheelset reduction (Craig-Bampton): {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
-            r.interior_len(),
-            r.fixed_interface_modes,
-            r.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
-            r.interior_modes.eigenvalues.len() - r.fixed_interface_modes,
-            r.boundary_len(),
-            r.dim()
-        )?;
-        writeln!(
-            f,
-            "  split {:.3} s, interior modes with static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
-            s.split, s.interior, s.completion, s.assembly
-        )?;
-        write!(f, "interior {}", r.report)
-    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -146,12 +117,12 @@ impl NormalModeAnalysis {
             }
         };
         let cutoff = model.scenario.cutoff_omega2();
-        let (modes, report, substructure) = match model.scenario.wheelset_cutoff_omega2() {
+        let (modes, report) = match model.scenario.wheelset_cutoff_omega2() {
             None => {
                 let (modes, report) = timings.time("normal modes", || {
                     modes_below_with_report(&tied.stiffness, &tied.mass, cutoff, &options, &progress("normal modes"))
                 })?;
-                (modes, report, None)
+                (ModalBasis { modes, map: None }, report)
             }
             Some(interior_cutoff) => {
                 let wheelset = tied.wheelset_dofs(model);
@@ -162,56 +133,38 @@ impl NormalModeAnalysis {
                     })
                     .map_err(ModesError::Reduction)?;
                 let reduced_options = LanczosOptions { modes_per_slice: REDUCED_MODES_PER_SLICE, ..options };
-                let (reduced, report) = timings.time("normal modes", || {
+                let (modes, report) = timings.time("normal modes", || {
                     let on_slice = progress("normal modes");
                     modes_below_with_report(&reduction.stiffness, &reduction.mass, cutoff, &reduced_options, &on_slice)
                 })?;
-                let vectors = timings.time("mode expansion", || reduction.expand(reduced.vectors.as_ref()));
-                let modes = NormalModes { eigenvalues: reduced.eigenvalues.clone(), vectors };
-                (modes, report, Some(Substructure { reduction, modes: reduced }))
+                (ModalBasis { modes, map: Some(Arc::new(reduction)) }, report)
             }
         };
-        let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes.vectors));
-        Ok(NormalModeAnalysis { modes, report, substructure, energy_shares })
+        let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes));
+        Ok(NormalModeAnalysis { modes, report, energy_shares })
     }
 
     /// The residual-flexibility Ritz pairs of `loads` (columns on the tied
-    /// DOFs) that complete the modes (`eigen::residual_modes`), found on the
-    /// reduced pencil when the wheelset is reduced: its constraint modes
-    /// carry the static response to loads at the contacts exactly.
+    /// DOFs) that complete the modes (`eigen::residual_modes`), in the
+    /// modes' coordinates: found on the reduced pencil when the wheelset is
+    /// reduced, whose constraint modes carry the static response to loads at
+    /// the contacts exactly.
     pub fn static_corrections(&self, tied: &TiedSystem, loads: &Mat<f64>, shift: f64) -> Result<NormalModes, EigenError> {
-        match &self.substructure {
-            None => residual_modes(&tied.stiffness, &tied.mass, &self.modes, loads, shift),
-            Some(Substructure { reduction, modes }) => {
-                let reduced_loads = reduction.project(loads.as_ref());
-                let extra = residual_modes(&reduction.stiffness, &reduction.mass, modes, &reduced_loads, shift)?;
-                Ok(NormalModes { vectors: reduction.expand(extra.vectors.as_ref()), eigenvalues: extra.eigenvalues })
-            }
+        match &self.modes.map {
+            None => residual_modes(&tied.stiffness, &tied.mass, &self.modes.modes, loads, shift),
+            Some(map) => residual_modes(&map.stiffness, &map.mass, &self.modes.modes, &map.project(loads.as_ref()), shift),
         }
     }
 
     pub fn frequencies_hz(&self) -> Vec<f64> {
-        self.modes.eigenvalues.iter().map(|&w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+        self.modes.modes.eigenvalues.iter().map(|&w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
     }
 }
 
 /// Share of kinetic energy uᵀ M_p u per part p for u = T φ with
 /// φᵀ (Tᵀ M T) φ = 1: each rail's share through its own (small, banded)
 /// mass block (`TiedSystem::rail_mass`); the wheelset has the rest.
-fn energy_shares(model: &Model, tied: &TiedSystem, vectors: &Mat<f64>) -> Vec<[f64; 3]> {
-    let blocks = [Part::HighRail, Part::LowRail].map(|rail| tied.rail_mass(model, rail));
-    (0..vectors.ncols())
-        .into_par_iter()
-        .map(|j| {
-            let phi = vectors.col(j);
-            let [high, low] = blocks.each_ref().map(|b| quadratic_form(b, phi));
-            [high, low, (1.0 - high - low).max(0.0)]
-        })
-        .collect()
-}
-
-/// xᵀ P x for a sparse P, without forming P x.
-fn quadratic_form(p: &SparseColMat<usize, f64>, x: ColRef<'_, f64>) -> f64 {
-    let (col_ptr, row_idx, val) = (p.symbolic().col_ptr(), p.symbolic().row_idx(), p.val());
-    (0..p.ncols()).map(|c| x[c] * (col_ptr[c]..col_ptr[c + 1]).map(|k| val[k] * x[row_idx[k]]).sum::<f64>()).sum()
+fn energy_shares(model: &Model, tied: &TiedSystem, modes: &ModalBasis) -> Vec<[f64; 3]> {
+    let [high, low] = [Part::HighRail, Part::LowRail].map(|rail| modes.quadratic_forms(&tied.rail_mass(model, rail)));
+    high.iter().zip(&low).map(|(&h, &l)| [h, l, (1.0 - h - l).max(0.0)]).collect()
 }

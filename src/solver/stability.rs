@@ -9,10 +9,11 @@ use faer::{c64, Col, Mat};
 use serde::Serialize;
 
 use super::complex::{
-    damping_ratio, modal_matrix, quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, ComplexError,
+    damping_ratio, quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, ComplexError,
     Coupling, FrictionContact, FullMatrices, ModalFriction, QuadraticPencil, ReducedFriction, ReducedSystem,
 };
-use super::eigen::{EigenError, NormalModes};
+use super::basis::ModalBasis;
+use super::eigen::EigenError;
 use super::model::{Model, Part};
 use super::modes::{NormalModeAnalysis, TiedSystem};
 use super::scenario::Scenario;
@@ -134,7 +135,7 @@ pub struct Stability {
     /// The projection basis: the tied normal modes, then (if the scenario
     /// asks for it) the static-correction Ritz vectors of the friction
     /// directions.
-    basis: NormalModes,
+    basis: ModalBasis,
     /// Φᵀ M_p Φ for the high and the low rail (`Part::ALL` order): with the
     /// M-orthonormal basis, a modal vector η has kinetic energy ηᴴη in all and
     /// ηᴴ (Φᵀ M_p Φ) η in rail p.
@@ -159,10 +160,9 @@ impl Stability {
             let shift = -(2.0 * std::f64::consts::PI * 10.0f64).powi(2);
             let loads = reduced.directions(tied.reduction.reduced_len());
             let extra = analysis.static_corrections(tied, &loads, shift)?;
-            basis.eigenvalues.extend(&extra.eigenvalues);
-            basis.vectors = faer::concat![[basis.vectors, extra.vectors]];
+            basis.extend(extra);
         }
-        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| modal_matrix(&tied.rail_mass(model, rail), &basis.vectors));
+        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| basis.project(&tied.rail_mass(model, rail)));
         Ok(Stability {
             modal: ModalFriction::new(reduced, &tied.damping_groups, &basis),
             basis,
@@ -174,7 +174,7 @@ impl Stability {
 
     /// Size of the projection basis (normal modes plus static corrections).
     pub fn basis_size(&self) -> usize {
-        self.basis.eigenvalues.len()
+        self.basis.len()
     }
 
     /// The projected pencil for a set of parameters.
@@ -297,20 +297,16 @@ impl Stability {
         params: &SolveParameters,
         pairs: &[(&ComplexEigenvalue, &Col<c64>)],
     ) -> Result<Vec<ComplexMode>, ComplexError> {
-        let phi = &self.basis.vectors;
-        if let Some((_, eta)) = pairs.iter().find(|(_, eta)| eta.nrows() != phi.ncols()) {
-            return Err(ComplexError::BadCoupling(format!(
-                "a modal vector of {} entries for a basis of {}",
-                eta.nrows(),
-                phi.ncols()
-            )));
+        let k = self.basis.len();
+        if let Some((_, eta)) = pairs.iter().find(|(_, eta)| eta.nrows() != k) {
+            return Err(ComplexError::BadCoupling(format!("a modal vector of {} entries for a basis of {k}", eta.nrows())));
         }
         let coupling = params.coupling(&self.statics)?;
         let w = pairs.len();
         // u = T Φ [Re η…, Im η…]: one matrix product (Φ is column-major; a
         // row-by-row sum would stride through all of it once per DOF).
-        let parts = Mat::from_fn(phi.ncols(), 2 * w, |j, c| if c < w { pairs[c].1[j].re } else { pairs[c - w].1[j].im });
-        let u = tied.reduction.expand((phi * &parts).as_ref());
+        let parts = Mat::from_fn(k, 2 * w, |j, c| if c < w { pairs[c].1[j].re } else { pairs[c - w].1[j].im });
+        let u = tied.reduction.expand(self.basis.combine(parts.as_ref()).as_ref());
         let etas: Vec<Col<c64>> = pairs.iter().map(|(_, eta)| (*eta).clone()).collect();
         let locations = self.locations(&etas);
         pairs

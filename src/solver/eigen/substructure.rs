@@ -41,6 +41,8 @@ pub struct CraigBampton {
     interior: Vec<usize>,
     /// Position in `retained` of each boundary DOF (the columns of Ψ).
     boundary: Vec<usize>,
+    /// Where each full DOF went.
+    slot: Vec<Slot>,
     /// The interior's basis, M_II-orthonormal and diagonalising K_II: its fixed-interface modes,
     /// then the static corrections' Ritz vectors. The reduced pencil's last DOFs.
     pub interior_modes: NormalModes,
@@ -55,6 +57,15 @@ pub struct CraigBampton {
     pub report: SolveReport,
     /// Wall seconds of the reduction's steps.
     pub seconds: ReductionSeconds,
+}
+
+/// Where a full DOF lives in the reduction.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    /// Position in the retained DOFs.
+    Retained(usize),
+    /// Position in the interior (a row of Φ_I and Ψ).
+    Interior(usize),
 }
 
 /// Where [`CraigBampton::new`]'s time went, wall seconds.
@@ -217,9 +228,11 @@ impl CraigBampton {
         };
         let (stiffness, mass) = (assemble(&stiffness_entries)?, assemble(&mass_entries)?);
         seconds.assembly = lap(&mut clock);
+        let slot = (0..n).map(|d| if is_interior[d] { Slot::Interior(position[d]) } else { Slot::Retained(position[d]) }).collect();
         Ok(CraigBampton {
             stiffness,
             mass,
+            slot,
             seconds,
             retained,
             interior,
@@ -241,28 +254,61 @@ impl CraigBampton {
         self.boundary.len()
     }
 
-    /// Number of interior DOFs (condensed).
-    pub fn interior_len(&self) -> usize {
-        self.interior.len()
-    }
-
     /// u = T y: reduced vectors (columns of `y`) on the full DOFs.
     pub fn expand(&self, y: MatRef<'_, f64>) -> Mat<f64> {
-        let nr = self.retained.len();
-        let y_boundary = Mat::from_fn(self.boundary.len(), y.ncols(), |b, c| y[(self.boundary[b], c)]);
-        let u_interior =
-            &self.interior_modes.vectors * y.subrows(nr, y.nrows() - nr) + &self.constraint_modes * &y_boundary;
-        let n = nr + self.interior.len();
-        let mut u = Mat::zeros(n, y.ncols());
+        let values = self.interior_rows(y, None);
+        let mut u = Mat::zeros(self.slot.len(), y.ncols());
         for c in 0..y.ncols() {
             for (r, &d) in self.retained.iter().enumerate() {
                 u[(d, c)] = y[(r, c)];
             }
             for (p, &d) in self.interior.iter().enumerate() {
-                u[(d, c)] = u_interior[(p, c)];
+                u[(d, c)] = values[(p, c)];
             }
         }
         u
+    }
+
+    /// Rows `dofs` (full DOFs) of T y, |dofs| × columns of y: the retained ones copied, the
+    /// interior ones from their rows of Φ_I and Ψ.
+    pub fn expand_rows(&self, y: MatRef<'_, f64>, dofs: &[usize]) -> Mat<f64> {
+        let (at, rows): (Vec<usize>, Vec<usize>) = dofs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &d)| match self.slot[d] {
+                Slot::Interior(p) => Some((i, p)),
+                Slot::Retained(_) => None,
+            })
+            .unzip();
+        let mut out = Mat::from_fn(dofs.len(), y.ncols(), |i, c| match self.slot[dofs[i]] {
+            Slot::Retained(r) => y[(r, c)],
+            Slot::Interior(_) => 0.0,
+        });
+        if !rows.is_empty() {
+            let values = self.interior_rows(y, Some(&rows));
+            for (k, &i) in at.iter().enumerate() {
+                for c in 0..y.ncols() {
+                    out[(i, c)] = values[(k, c)];
+                }
+            }
+        }
+        out
+    }
+
+    /// Φ_I y_q + Ψ y_B on the interior positions `rows` (all of them for None).
+    fn interior_rows(&self, y: MatRef<'_, f64>, rows: Option<&[usize]>) -> Mat<f64> {
+        let nr = self.retained.len();
+        let y_modal = y.subrows(nr, y.nrows() - nr);
+        let y_boundary = Mat::from_fn(self.boundary.len(), y.ncols(), |b, c| y[(self.boundary[b], c)]);
+        let (phi, psi) = (&self.interior_modes.vectors, &self.constraint_modes);
+        match rows {
+            None => phi * y_modal + psi * &y_boundary,
+            Some(rows) => {
+                let phi_rows = Mat::from_fn(rows.len(), phi.ncols(), |i, q| phi[(rows[i], q)]);
+                let psi_rows = Mat::from_fn(rows.len(), psi.ncols(), |i, b| psi[(rows[i], b)]);
+                phi_rows * y_modal + psi_rows * &y_boundary
+            }
+        }
     }
 
     /// Tᵀ b: loads (columns of `b`, on the full DOFs) on the reduced DOFs.
@@ -323,6 +369,28 @@ fn dense_modes_below(
     let (values, vectors) = generalized_symmetric(&k.to_dense(), &m.to_dense())?;
     let kept = values.iter().take_while(|&&v| v <= lambda_max).count();
     Ok(NormalModes { eigenvalues: values[..kept].to_vec(), vectors: vectors.subcols(0, kept).to_owned() })
+}
+
+impl std::fmt::Display for CraigBampton {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = &self.seconds;
+        writeln!(
+            f,
+            "Craig-Bampton reduction: {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
+            self.interior.len(),
+            self.fixed_interface_modes,
+            self.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            self.interior_modes.eigenvalues.len() - self.fixed_interface_modes,
+            self.boundary.len(),
+            self.dim()
+        )?;
+        writeln!(
+            f,
+            "  split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
+            s.split, s.interior, s.completion, s.assembly
+        )?;
+        write!(f, "interior {}", self.report)
+    }
 }
 
 #[cfg(test)]
