@@ -270,8 +270,9 @@ impl ModalFriction {
         let phi = basis.rows(&dofs);
         let k = basis.len();
         let project = |v: &SparseVector| -> Vec<f64> {
-            let row = |r: usize| dofs.binary_search(&r).expect("every touched DOF has its row");
-            (0..k).map(|j| v.iter().map(|&(r, x)| x * phi[(row(r), j)]).sum()).collect()
+            let at: Vec<(usize, f64)> =
+                v.iter().map(|&(r, x)| (dofs.binary_search(&r).expect("every touched DOF has its row"), x)).collect();
+            (0..k).map(|j| at.iter().map(|&(i, x)| x * phi[(i, j)]).sum()).collect()
         };
         let rows = |vectors: &[SparseVector]| {
             let projected: Vec<Vec<f64>> = vectors.iter().map(project).collect();
