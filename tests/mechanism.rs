@@ -79,7 +79,8 @@ fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
     let unstable: Vec<_> = base.iter().filter(|e| e.damping_ratio < UNSTABLE).collect();
     assert!(!unstable.is_empty());
     for e in unstable {
-        let near = raised.iter().min_by(|a, b| (a.frequency_hz - e.frequency_hz).abs().total_cmp(&(b.frequency_hz - e.frequency_hz).abs())).unwrap();
+        // Nearest in λ, not in f: without dampers λ and −λ̄ (stable and unstable) share a frequency.
+        let near = raised.iter().min_by(|a, b| (a.lambda() - e.lambda()).norm().total_cmp(&(b.lambda() - e.lambda()).norm())).unwrap();
         let (df, dz) = ((near.frequency_hz - e.frequency_hz).abs() / e.frequency_hz, (near.damping_ratio - e.damping_ratio).abs());
         println!("{:.3} Hz zeta {:.5} -> {:.3} Hz zeta {:.5}", e.frequency_hz, e.damping_ratio, near.frequency_hz, near.damping_ratio);
         assert!(df < 0.005 && dz < 5e-4, "{e:?} moved to {near:?}");
@@ -144,7 +145,7 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 /// all 37 759 DOFs): every flexible normal mode below the cutoff is an upper
 /// bound of the direct one (Rayleigh–Ritz) within 1e-5 relative, and the
 /// unstable eigenvalues at μ = 0.4 agree within 1e-5 in f and 5e-5 in ζ.
-/// (Measured: 2.7e-6 for the modes, 2.2e-7 and 3.0e-6 for the unstable ones.)
+/// (Measured: 1.5e-6 for the modes, 1.7e-7 and 2.3e-6 for the unstable ones.)
 #[test]
 fn craig_bampton_wheelset_matches_the_whole_tied_solve() {
     let band = (20.0, 1200.0);

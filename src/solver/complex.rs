@@ -68,6 +68,7 @@ pub struct Coupling {
 /// contact c the reduced slip functional Tᵀ d_c and the eliminated DOF's rows
 /// e_sᵀ X T of X = M, K and each C_g, as sparse (index, value) lists. The
 /// friction terms of eq. (25) are outer products of these.
+#[derive(Clone)]
 pub struct ReducedFriction {
     slip: Vec<SparseVector>,
     rows_mass: Vec<SparseVector>,

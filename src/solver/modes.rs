@@ -9,6 +9,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
 use super::basis::ModalBasis;
+use super::complex::{FrictionContact, FullMatrices, ReducedFriction};
 use super::constraints::{ConstraintError, DofReduction};
 use super::eigen::{
     modes_below_with_report, residual_modes, CraigBampton, EigenError, LanczosOptions, NormalModes, SolveReport,
@@ -23,34 +24,50 @@ pub struct TiedSystem {
     pub mass: SparseColMat<usize, f64>,
     /// Tᵀ C_g T per damper group (`assembly::DamperGroup::ALL` order).
     pub damping_groups: Vec<SparseColMat<usize, f64>>,
+    /// Yuan's elimination of the contacts' normal forces on these DOFs (the
+    /// friction terms before any projection).
+    pub friction: ReducedFriction,
 }
 
 impl TiedSystem {
     /// Eliminates the fixed DOFs and one wheel DOF per contact tie.
     pub fn new(model: &Model) -> Result<Self, ConstraintError> {
         let parts = model.dof_parts();
-        let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &model.contact_ties(), |d| {
-            parts[d] == Part::Wheelset
-        })?;
+        let gaps = model.contact_ties();
+        let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &gaps, |d| parts[d] == Part::Wheelset)?;
         let m = &model.matrices;
         let ((stiffness, mass), damping_groups) = rayon::join(
             || rayon::join(|| reduction.reduce(&m.stiffness), || reduction.reduce(&m.mass)),
             || m.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
         );
-        Ok(TiedSystem { stiffness, mass, damping_groups, reduction })
+        let slips: Vec<_> = model.contacts.iter().map(|c| model.relative_displacement(c, c.frame.friction)).collect();
+        let contacts: Vec<FrictionContact> =
+            gaps.iter().zip(&slips).map(|(gap, slip)| FrictionContact { gap, slip }).collect();
+        let full = FullMatrices { stiffness: &m.stiffness, mass: &m.mass, damping_groups: &m.damping_groups };
+        let friction = ReducedFriction::new(&full, &reduction, &contacts);
+        Ok(TiedSystem { stiffness, mass, damping_groups, friction, reduction })
     }
 
-    /// Per reduced DOF: whether it belongs to the wheelset (the component that
-    /// the Craig–Bampton reduction condenses).
-    pub fn wheelset_dofs(&self, model: &Model) -> Vec<bool> {
+    /// Per reduced DOF: whether the Craig–Bampton reduction condenses it,
+    /// i.e. it belongs to the wheelset and no contact tie names it. The
+    /// wheelset touches the rails only through the ties, so the reduction's
+    /// boundary is the DOFs of the tie expressions: the contact nodes' kept
+    /// DOFs (they also hold the wheelset's spin, which the normal ties leave
+    /// free) and the rail nodes'.
+    pub fn wheelset_interior(&self, model: &Model) -> Vec<bool> {
         let parts = model.dof_parts();
-        let mut wheelset = vec![false; self.reduction.reduced_len()];
+        let mut interior = vec![false; self.reduction.reduced_len()];
         for d in 0..model.ndof {
             if let Some(r) = self.reduction.identity_index(d) {
-                wheelset[r] = parts[d] == Part::Wheelset;
+                interior[r] = parts[d] == Part::Wheelset;
             }
         }
-        wheelset
+        for tie in model.contact_ties() {
+            for r in tie.dofs.iter().filter_map(|&d| self.reduction.identity_index(d)) {
+                interior[r] = false;
+            }
+        }
+        interior
     }
 
     /// The mass matrix entries of one rail on the reduced DOFs. The mass
@@ -125,11 +142,14 @@ impl NormalModeAnalysis {
                 (ModalBasis { modes, map: None }, report)
             }
             Some(interior_cutoff) => {
-                let wheelset = tied.wheelset_dofs(model);
+                let interior = tied.wheelset_interior(model);
                 let reduction = timings
                     .time("wheelset reduction", || {
                         let on_slice = progress("wheelset reduction");
-                        CraigBampton::new(&tied.stiffness, &tied.mass, &wheelset, interior_cutoff, &options, &on_slice)
+                        // The complex step reads the slave DOFs' rows, which reach into the
+                        // interior: their static responses join the reduction's basis.
+                        let loads = tied.friction.directions(tied.reduction.reduced_len());
+                        CraigBampton::new(&tied.stiffness, &tied.mass, &interior, loads.as_ref(), interior_cutoff, &options, &on_slice)
                     })
                     .map_err(ModesError::Reduction)?;
                 let reduced_options = LanczosOptions { modes_per_slice: REDUCED_MODES_PER_SLICE, ..options };

@@ -38,8 +38,14 @@ const MAX_SWEEPS: usize = 100;
 const CONVERGED: f64 = 1e-14;
 /// ... or below this and no smaller than the sweep before: the points of a
 /// cluster of nearly equal roots (the two rails' twin modes) wander at the
-/// rounding level of the evaluation, ~1e-12 relative.
+/// rounding level of the evaluation, ~1e-12 relative...
 const STAGNATED: f64 = 1e-10;
+/// ... provided the step is below this fraction of the distance to the
+/// nearest other point: two points still separating onto a close pair of
+/// roots (on the curved model, a twin pair of rail modes at 444.56 Hz that
+/// friction barely touches, 2e-9 apart) took steps of a third of their
+/// distance, growing from below `STAGNATED`, and stopped 4e-5 off both.
+const SETTLED: f64 = 1e-3;
 /// The scale below which |λ| counts as zero (rigid-body modes at round-off).
 const FLOOR: f64 = 1e-6;
 /// Start points leave their first-order estimates by this, relative to
@@ -338,7 +344,11 @@ impl Secular<'_> {
                 }
                 z[i] -= w;
                 let (size, scale) = (w.norm(), z[i].norm() + floor);
-                converged[i] = size <= CONVERGED * scale || (size <= STAGNATED * scale && size >= previous[i]);
+                let settled = || {
+                    let nearest = (0..n).filter(|&o| o != i).map(|o| (z[o] - z[i]).norm()).fold(f64::INFINITY, f64::min);
+                    size <= SETTLED * nearest
+                };
+                converged[i] = size <= CONVERGED * scale || (size <= STAGNATED * scale && size >= previous[i] && settled());
                 previous[i] = size;
             }
             if converged.iter().all(|&c| c) {
@@ -522,6 +532,24 @@ mod tests {
         LowRankPencil::new(omega2, u, rows_mass, rows_stiffness, slope)
     }
 
+    /// The example with a second close pair, 4e-9 apart in ω² and touched by
+    /// friction a thousand times more weakly than the other modes.
+    fn pencil_with_weak_twins(with_slope: bool) -> LowRankPencil {
+        let mut p = pencil(with_slope);
+        p.omega2[31] = p.omega2[30] * (1.0 + 4e-9);
+        for j in [30, 31] {
+            for a in 0..p.u.ncols() {
+                p.u[(j, a)] *= 1e-3;
+                p.rows_mass[(a, j)] *= 1e-3;
+                p.rows_stiffness[(a, j)] *= 1e-3;
+                if let Some((f, _)) = &mut p.slope {
+                    f[(j, a)] *= 1e-3;
+                }
+            }
+        }
+        p
+    }
+
     /// M_p, C_p, K_p formed densely.
     fn dense(p: &LowRankPencil) -> [Mat<f64>; 3] {
         let (k, m) = (p.size(), p.u.ncols());
@@ -538,11 +566,14 @@ mod tests {
     /// of the companion matrix [[0, γI], [−M_p⁻¹K_p/γ, −M_p⁻¹C_p]] formed
     /// densely and solved by faer's QR, one for one, to 1e-10 relative,
     /// flutter pairs included; without and with a slope term (γ ≈ ω as in
-    /// `complex`, without which the QR's error ε ω²_max swamps the low roots).
+    /// `complex`, without which the QR's error ε ω²_max swamps the low roots),
+    /// and with a close, weakly touched pair. (The pair here converges with or
+    /// without `SETTLED`; the case that needed it, on the curved model, is
+    /// `tests/mechanism.rs::secular_equation_equals_dense_qr_on_the_curved_model`.)
     #[test]
     fn secular_roots_equal_dense_qr_eigenvalues() {
-        for with_slope in [false, true] {
-            let p = pencil(with_slope);
+        for (with_slope, weak_twins) in [(false, false), (true, false), (false, true), (true, true)] {
+            let p = if weak_twins { pencil_with_weak_twins(with_slope) } else { pencil(with_slope) };
             let roots = p.eigenvalues().expect("converged");
             let [mass, damping, stiffness] = dense(&p);
             let k = p.size();
@@ -567,7 +598,10 @@ mod tests {
                     .map(|(i, r)| (i, (r - l).norm()))
                     .min_by(|a, b| a.1.total_cmp(&b.1))
                     .unwrap();
-                assert!(distance <= 1e-10 * l.norm(), "slope {with_slope}, root {l}: nearest dense eigenvalue {distance:e} away");
+                assert!(
+                    distance <= 1e-10 * l.norm(),
+                    "slope {with_slope}, weak twins {weak_twins}, root {l}: nearest dense eigenvalue {distance:e} away"
+                );
                 unmatched.swap_remove(index);
             }
         }

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::complex::{
     damping_ratio, quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, ComplexError,
-    Coupling, FrictionContact, FullMatrices, ModalFriction, QuadraticPencil, ReducedFriction, ReducedSystem,
+    Coupling, ModalFriction, QuadraticPencil, ReducedSystem,
 };
 use super::basis::ModalBasis;
 use super::eigen::EigenError;
@@ -146,14 +146,7 @@ pub struct Stability {
 
 impl Stability {
     pub fn new(model: &Model, tied: &TiedSystem, analysis: &NormalModeAnalysis) -> Result<Self, EigenError> {
-        let gaps = model.contact_ties();
-        let slips: Vec<_> = model.contacts.iter().map(|c| model.relative_displacement(c, c.frame.friction)).collect();
-        let contacts: Vec<FrictionContact> = (0..model.contacts.len())
-            .map(|i| FrictionContact { gap: &gaps[i], slip: &slips[i] })
-            .collect();
-        let m = &model.matrices;
-        let full = FullMatrices { stiffness: &m.stiffness, mass: &m.mass, damping_groups: &m.damping_groups };
-        let reduced = ReducedFriction::new(&full, &tied.reduction, &contacts);
+        let reduced = tied.friction.clone();
         let mut basis = analysis.modes.clone();
         if model.scenario.analysis.static_correction {
             // Below the lowest mode: the tied system keeps the wheelset's free spin at 0 Hz.

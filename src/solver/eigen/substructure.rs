@@ -1,13 +1,14 @@
 //! Craig–Bampton reduction (fixed-interface component mode synthesis) of one component of a
 //! sparse symmetric pencil, the substructuring that ABAQUS's AMS eigensolver generalises.
 //!
-//! The component's DOFs split into the boundary B (those with a K or M entry outside the
-//! component) and the interior I (the rest). The interior is represented by its fixed-interface
-//! modes Φ_I (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff above the system's),
-//! completed by the residual-flexibility Ritz vectors of the boundary's inertia loads M_II Ψ
-//! (an "enhanced" Craig–Bampton: on the curved model they took the band's frequency error at an
-//! interior cutoff of twice the system's from 1e-3 to 3e-7), and by the static constraint modes
-//! Ψ = −K_II⁻¹ K_IB; every other DOF stays as it is:
+//! The caller names the interior I (DOFs of the component); every other DOF is retained, and
+//! the boundary B is the retained DOFs with a K or M entry to the interior, whether they belong
+//! to the component or not. The interior is represented by its fixed-interface modes Φ_I
+//! (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff above the system's), completed by the
+//! residual-flexibility Ritz vectors of the boundary's inertia loads M_II Ψ (an "enhanced"
+//! Craig–Bampton: on the curved model they took the frequency error below 1200 Hz at an interior
+//! cutoff of twice the system's from 7.3e-5 to 1.4e-7), and by the static constraint modes
+//! Ψ = −K_II⁻¹ K_IB; every retained DOF stays as it is:
 //!
 //! ```text
 //! u_I = Φ_I q + Ψ u_B,   u_R = u_R   (R: every DOF outside I, B among them)
@@ -16,10 +17,13 @@
 //! The reduced pencil Tᵀ K T, Tᵀ M T is sparse again (Ω_I² on the modal block, the boundary's
 //! dense Guyan block, the modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB)), so the spectrum
 //! slicing solver takes it as it takes the full one, at a fraction of the factorisation cost when
-//! the component is a meshed solid. Why it is accurate: with all interior modes kept T spans the
-//! whole space and the reduction is exact; truncated, the reduced eigenvalues are Rayleigh–Ritz
-//! upper bounds that converge as the interior cutoff rises, and loads on retained DOFs have their
-//! exact static responses in the span of T (constraint modes).
+//! the component is a meshed solid. The smaller the boundary, the cheaper the constraint modes
+//! and corrections (one column each): a component joined to the rest through a few tie
+//! constraints has a boundary of just the other side's tied DOFs. Why it is accurate: with all
+//! interior modes kept T spans the whole space and the reduction is exact; truncated, the
+//! reduced eigenvalues are Rayleigh–Ritz upper bounds that converge as the interior cutoff rises,
+//! and loads on retained DOFs have their exact static responses in the span of T (constraint
+//! modes).
 
 use std::time::Instant;
 
@@ -85,12 +89,16 @@ pub struct ReductionSeconds {
 }
 
 impl CraigBampton {
-    /// Reduces the DOFs with `component[d]` to the boundary and the interior modes with
-    /// ω² ≤ `interior_lambda_max`. `on_slice` reports the interior solve's progress.
+    /// Reduces the DOFs with `is_interior[d]` to the interior modes with ω² ≤
+    /// `interior_lambda_max` and the constraint modes of the boundary they touch. The static
+    /// responses of the interior to the columns of `loads` (interior rows) join the corrections,
+    /// so that a later static solve of the reduced pencil under those loads is exact. `on_slice`
+    /// reports the interior solve's progress.
     pub fn new(
         k: &SparseColMat<usize, f64>,
         m: &SparseColMat<usize, f64>,
-        component: &[bool],
+        is_interior: &[bool],
+        loads: MatRef<'_, f64>,
         interior_lambda_max: f64,
         options: &LanczosOptions,
         on_slice: &(dyn Fn(usize, usize) + Sync),
@@ -102,19 +110,14 @@ impl CraigBampton {
         if k.ncols() != n || m.nrows() != n || m.ncols() != n {
             return Err(EigenError::Dimension(format!("K is {}x{}, M is {}x{}", n, k.ncols(), m.nrows(), m.ncols())));
         }
-        if component.len() != n {
-            return Err(EigenError::Dimension(format!("a component mask of {} for {n} DOFs", component.len())));
+        if is_interior.len() != n || loads.nrows() != n {
+            return Err(EigenError::Dimension(format!(
+                "an interior mask of {} and loads of {} rows for {n} DOFs",
+                is_interior.len(),
+                loads.nrows()
+            )));
         }
         let pattern = |j: usize| k.row_idx_of_col_raw(j).iter().chain(m.row_idx_of_col_raw(j));
-        let mut coupled = vec![false; n];
-        for j in 0..n {
-            for &i in pattern(j) {
-                if component[i] != component[j] {
-                    (coupled[i], coupled[j]) = (true, true);
-                }
-            }
-        }
-        let is_interior: Vec<bool> = (0..n).map(|d| component[d] && !coupled[d]).collect();
         let interior: Vec<usize> = (0..n).filter(|&d| is_interior[d]).collect();
         let retained: Vec<usize> = (0..n).filter(|&d| !is_interior[d]).collect();
         if interior.is_empty() {
@@ -162,7 +165,10 @@ impl CraigBampton {
                     modes_below_with_report(&k_ii, &m_ii, interior_lambda_max, options, on_slice)
                 }
             },
-            || static_modes(&interior_pencil, &k_ib),
+            || {
+                let interior_loads = Mat::from_fn(interior.len(), loads.ncols(), |p, c| loads[(interior[p], c)]);
+                static_modes(&interior_pencil, &k_ib, interior_loads)
+            },
         );
         let (interior_modes, report) = solved?;
         let StaticModes { psi, m_psi, corrections } = statics?;
@@ -333,7 +339,8 @@ impl CraigBampton {
 }
 
 /// Ψ = −K_II⁻¹ K_IB, M_II Ψ, and the static responses K_II⁻¹ M_II Ψ to the boundary's inertia
-/// loads on the interior (which the truncated modes miss: their Ritz vectors complete the basis).
+/// loads on the interior (which the truncated modes miss: their Ritz vectors complete the basis),
+/// followed by those to the caller's interior loads.
 struct StaticModes {
     psi: Mat<f64>,
     m_psi: Mat<f64>,
@@ -341,8 +348,9 @@ struct StaticModes {
 }
 
 /// [`StaticModes`] by one factorisation of K_II (definite: the boundary holds the interior).
-/// `k_ib[c]` holds boundary column c of K_IB as (interior position, value).
-fn static_modes(pencil: &Pencil<'_>, k_ib: &[Vec<(usize, f64)>]) -> Result<StaticModes, EigenError> {
+/// `k_ib[c]` holds boundary column c of K_IB as (interior position, value); `loads` are further
+/// interior loads whose responses join the corrections.
+fn static_modes(pencil: &Pencil<'_>, k_ib: &[Vec<(usize, f64)>], loads: Mat<f64>) -> Result<StaticModes, EigenError> {
     let inverter = ShiftInverter::new(pencil)?;
     let par = Par::rayon(0);
     let factor = inverter.factorize(0.0, par)?;
@@ -360,7 +368,7 @@ fn static_modes(pencil: &Pencil<'_>, k_ib: &[Vec<(usize, f64)>]) -> Result<Stati
     factor.solve_in_place(psi.as_mut(), par);
     let mut m_psi = Mat::zeros(pencil.dim(), k_ib.len());
     pencil.mul_m(psi.as_ref(), m_psi.as_mut(), par);
-    let mut corrections = m_psi.clone();
+    let mut corrections = faer::concat![[m_psi, loads]];
     factor.solve_in_place(corrections.as_mut(), par);
     Ok(StaticModes { psi, m_psi, corrections })
 }
@@ -405,8 +413,8 @@ mod tests {
     use super::super::test_problems::{chain, ChainEnds};
     use super::*;
 
-    /// The middle `parts` of `of` equal parts of a chain as the component (so it has a boundary
-    /// on both sides and an interior held by it).
+    /// The middle `parts` of `of` equal parts of a chain as the interior (so it has a boundary
+    /// on both sides that holds it).
     fn middle(n: usize, parts: usize, of: usize) -> Vec<bool> {
         let (start, end) = ((of - parts) * n / (2 * of), (of + parts) * n / (2 * of));
         (0..n).map(|i| i >= start && i < end).collect()
@@ -421,7 +429,7 @@ mod tests {
         let problem = chain(n, ChainEnds::Fixed);
         let top = problem.eigenvalues[n - 1];
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
-        let cb = CraigBampton::new(&problem.k, &problem.m, &middle(n, 1, 3), 2.0 * top, &options, &|_, _| {}).unwrap();
+        let cb = CraigBampton::new(&problem.k, &problem.m, &middle(n, 1, 3), Mat::zeros(n, 0).as_ref(), 2.0 * top, &options, &|_, _| {}).unwrap();
         assert_eq!(cb.dim(), n);
         assert_eq!(cb.boundary_len(), 2);
         let count = 40;
@@ -456,7 +464,7 @@ mod tests {
         let options = LanczosOptions { modes_per_slice: 40, ..Default::default() };
         let mut errors = Vec::new();
         for factor in [1.0, 1.5, 2.0, 3.0] {
-            let cb = CraigBampton::new(&problem.k, &problem.m, &middle(n, 3, 5), factor * cutoff, &options, &|_, _| {}).unwrap();
+            let cb = CraigBampton::new(&problem.k, &problem.m, &middle(n, 3, 5), Mat::zeros(n, 0).as_ref(), factor * cutoff, &options, &|_, _| {}).unwrap();
             assert!(cb.dim() < n);
             let reduced = modes_below(&cb.stiffness, &cb.mass, cutoff, &options).unwrap();
             let mut worst = 0.0f64;
@@ -467,26 +475,36 @@ mod tests {
             }
             errors.push(worst);
         }
-        // Measured: 3.2e-3, 2.0e-4, 4.7e-5, 8.3e-6.
+        // Measured: 3.1e-3, 1.9e-4, 5.3e-5, 8.1e-6.
         assert!(errors.windows(2).all(|w| w[1] < w[0]), "errors {errors:?}");
         assert!(errors[3] < 1e-4, "errors {errors:?}");
     }
 
-    /// Tᵀ b and the reduced pencil agree: the reduced static response to boundary loads, expanded,
-    /// is the full static response (constraint modes carry it exactly).
+    /// Tᵀ b and the reduced pencil agree: the reduced static response to boundary loads, and to
+    /// interior loads handed to the reduction, expanded, is the full static response (constraint
+    /// modes and load corrections carry it exactly).
     #[test]
-    fn boundary_loads_have_their_exact_static_response() {
+    fn boundary_and_named_loads_have_their_exact_static_response() {
         let n = 600;
         let problem = chain(n, ChainEnds::Fixed);
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
-        let component = middle(n, 1, 3);
-        let cb = CraigBampton::new(&problem.k, &problem.m, &component, problem.eigenvalue(3), &options, &|_, _| {}).unwrap();
-        let mut b = Mat::zeros(n, 2);
-        b[(n / 3, 0)] = 1.0;
+        let interior = middle(n, 1, 3);
+        // A load on the boundary DOF just left of the interior, one on the chain's end, and one
+        // inside the interior that the reduction is told about.
+        let mut b = Mat::zeros(n, 3);
+        b[(n / 3 - 1, 0)] = 1.0;
         b[(n - 1, 1)] = -2.0;
+        b[(n / 2 + 7, 2)] = 3.0;
+        let named = b.subcols(2, 1);
+        let cb = CraigBampton::new(&problem.k, &problem.m, &interior, named, problem.eigenvalue(3), &options, &|_, _| {}).unwrap();
         let reduced = cb.stiffness.to_dense().partial_piv_lu().solve(cb.project(b.as_ref()));
         let u = cb.expand(reduced.as_ref());
         let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
         assert!((&u - &exact).norm_max() <= 1e-10 * exact.norm_max());
+        // Without being told, the interior load's response is only approximated.
+        let untold = CraigBampton::new(&problem.k, &problem.m, &interior, Mat::zeros(n, 0).as_ref(), problem.eigenvalue(3), &options, &|_, _| {}).unwrap();
+        let reduced = untold.stiffness.to_dense().partial_piv_lu().solve(untold.project(named));
+        let error = (untold.expand(reduced.as_ref()) - exact.subcols(2, 1)).norm_max();
+        assert!(error > 1e-6 * exact.subcols(2, 1).norm_max(), "error {error:e}");
     }
 }
