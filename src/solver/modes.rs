@@ -30,7 +30,8 @@ pub struct TiedSystem {
 }
 
 impl TiedSystem {
-    /// Eliminates the fixed DOFs and one wheel DOF per contact tie.
+    /// Eliminates the fixed DOFs and one wheel DOF per contact tie, and reads
+    /// the friction contacts' rows off the eliminated DOFs (`friction`).
     pub fn new(model: &Model) -> Result<Self, ConstraintError> {
         let parts = model.dof_parts();
         let gaps = model.contact_ties();
