@@ -14,7 +14,7 @@ pub struct OutputError {
 }
 
 impl OutputError {
-    fn new(path: &Path, cause: impl std::fmt::Display) -> Self {
+    pub fn new(path: &Path, cause: impl std::fmt::Display) -> Self {
         OutputError { path: path.display().to_string(), cause: cause.to_string() }
     }
 }
@@ -58,6 +58,110 @@ pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(|e| OutputError::new(dir, e))
 }
 
+/// `dir/.name.tmpPID` for `dir/name`: where a file or directory is written
+/// before it is renamed into place.
+pub fn temporary_beside(path: &Path) -> Result<PathBuf, OutputError> {
+    let name = path.file_name().ok_or_else(|| OutputError::new(path, "not a file or directory name"))?;
+    Ok(path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id())))
+}
+
+/// An output directory written beside its target and moved into place by
+/// [`commit`](Self::commit); dropped uncommitted, it is removed, so a failed
+/// or interrupted run leaves the target as it was.
+pub struct StagedDir {
+    target: PathBuf,
+    dir: PathBuf,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// A new empty staging directory for `target`, whose parent must exist.
+    pub fn new(target: &Path) -> Result<StagedDir, OutputError> {
+        if target.is_file() {
+            return Err(OutputError::new(target, "is a file, not a directory"));
+        }
+        let dir = temporary_beside(target)?;
+        // A leftover of a killed run with the same process id goes first.
+        let _ = std::fs::remove_dir_all(&dir);
+        // Not create_dir_all: a missing parent is the caller's error.
+        std::fs::create_dir(&dir).map_err(|e| OutputError::new(target, e))?;
+        Ok(StagedDir { target: target.to_path_buf(), dir, committed: false })
+    }
+
+    /// Where the files go until the commit.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Replaces the target by the staged directory: an old target is renamed
+    /// away, the new one renamed in, then the old one removed.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let fail = |e: std::io::Error| OutputError::new(&self.target, e);
+        let old = self.dir.with_extension("old");
+        let had_old = self.target.exists();
+        if had_old {
+            let _ = std::fs::remove_dir_all(&old);
+            std::fs::rename(&self.target, &old).map_err(fail)?;
+        }
+        if let Err(e) = std::fs::rename(&self.dir, &self.target) {
+            if had_old {
+                let _ = std::fs::rename(&old, &self.target);
+            }
+            return Err(fail(e));
+        }
+        self.committed = true;
+        if had_old {
+            std::fs::remove_dir_all(&old).map_err(fail)?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+/// An output file written beside its target (by a streaming encoder, where
+/// [`write_atomic`]'s closure does not fit) and renamed into place by
+/// [`commit`](Self::commit); dropped uncommitted, it is removed.
+pub struct StagedFile {
+    target: PathBuf,
+    file: PathBuf,
+    committed: bool,
+}
+
+impl StagedFile {
+    pub fn new(target: &Path) -> Result<StagedFile, OutputError> {
+        Ok(StagedFile { target: target.to_path_buf(), file: temporary_beside(target)?, committed: false })
+    }
+
+    /// The staged file, created empty.
+    pub fn create(&self) -> Result<File, OutputError> {
+        File::create(&self.file).map_err(|e| OutputError::new(&self.target, e))
+    }
+
+    /// Syncs the staged file and renames it onto the target.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let fail = |e: std::io::Error| OutputError::new(&self.target, e);
+        File::open(&self.file).and_then(|f| f.sync_all()).map_err(fail)?;
+        std::fs::rename(&self.file, &self.target).map_err(fail)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.file);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -76,5 +180,32 @@ mod tests {
         write_atomic(&target, |w| w.write_all(b"ok")).unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "ok");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A staged directory replaces its target only on commit; dropped, it
+    /// leaves the old target untouched and no staging directory behind.
+    #[test]
+    fn staged_directory_replaces_its_target_only_on_commit() {
+        let root = std::env::temp_dir().join(format!("railmodes-staged-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(root.join("report")).unwrap();
+        std::fs::write(root.join("report/old.txt"), "old").unwrap();
+        let staged = StagedDir::new(&root.join("report")).unwrap();
+        std::fs::write(staged.path().join("new.txt"), "new").unwrap();
+        drop(staged);
+        let names = |dir: &Path| -> Vec<String> {
+            let mut n: Vec<String> =
+                std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+            n.sort();
+            n
+        };
+        assert_eq!(names(&root), ["report"]);
+        assert_eq!(names(&root.join("report")), ["old.txt"]);
+        let staged = StagedDir::new(&root.join("report")).unwrap();
+        std::fs::write(staged.path().join("new.txt"), "new").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(names(&root), ["report"]);
+        assert_eq!(names(&root.join("report")), ["new.txt"]);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

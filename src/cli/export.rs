@@ -7,16 +7,21 @@ use std::path::Path;
 use clap::Args;
 use faer::c64;
 
-use super::band_for;
+use super::CliError;
+use crate::export::frames::write_frames;
+use crate::export::solution::read_solution;
 use crate::output::check_writable;
 use crate::render::caption::caption_panel;
 use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
-use crate::render::{write_frames, FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
-use crate::solver::analysis::{Analysis, Shapes};
+use crate::render::surface::SceneGeometry;
+use crate::render::{FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::stability::ComplexEigenvalue;
+use crate::solver::analysis::timings::Timings;
+use crate::solver::analysis::{AnalysisError, Shapes};
 use crate::solver::model::Model;
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
-use crate::solver::timings::Timings;
 
 #[derive(Args, Debug)]
 pub struct ExportArgs {
@@ -72,8 +77,8 @@ pub struct ExportArgs {
     pub msaa: Option<u32>,
 }
 
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("--size expects WIDTHxHEIGHT in pixels (e.g. 1280x720), got `{text}`");
+fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
+    let bad = || CliError::argument("--size", format!("expects WIDTHxHEIGHT in pixels (e.g. 1280x720), got `{text}`"));
     let (w, h) = text.split_once('x').ok_or_else(bad)?;
     let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
     if w == 0 || h == 0 || w > 8192 || h > 8192 {
@@ -84,71 +89,78 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 
 /// A mode to draw: its shape on the model's DOFs and its caption values.
 struct Chosen {
-    model: Model,
+    /// The model's drawable surface and its scenario's name.
+    geometry: SceneGeometry,
+    name: String,
     shape: Vec<c64>,
     mu: f64,
-    frequency_hz: f64,
-    damping_ratio: f64,
-    wavelength: f64,
-    growth_per_radian: f64,
+    eigenvalue: ComplexEigenvalue,
 }
 
-pub fn run(args: &ExportArgs) -> Result<(), String> {
+pub fn run(args: &ExportArgs) -> Result<(), CliError> {
     let (width, height) = parse_size(&args.size)?;
     let view = ViewPreset::from_name(&args.view).ok_or_else(|| {
         let names: Vec<&str> = ViewPreset::ALL.iter().map(|v| v.name()).collect();
-        format!("--view `{}` is unknown; views: {}", args.view, names.join(", "))
+        CliError::argument("--view", format!("`{}` is unknown; views: {}", args.view, names.join(", ")))
     })?;
     if !(args.scale.is_finite() && args.scale > 0.0) {
-        return Err(format!("--scale must be a positive number, got {}", args.scale));
+        return Err(CliError::argument("--scale", format!("must be a positive number, got {}", args.scale)));
     }
     if args.mode.is_none() && !args.most_unstable {
-        return Err("choose the mode to draw: --mode K or --most-unstable".into());
+        return Err(CliError::Usage("choose the mode to draw: --mode K or --most-unstable".into()));
     }
     if args.mode == Some(0) {
-        return Err("--mode counts from 1".into());
+        return Err(CliError::argument("--mode", "counts from 1"));
     }
     // Output and GPU first: a bad path or no adapter is a one-line error
     // before any solve.
     let out = Path::new(&args.out);
     if out.read_dir().is_ok_and(|mut entries| entries.next().is_some()) {
-        return Err(format!("--out {}: the directory is not empty (frames go into a new or empty one)", args.out));
+        return Err(CliError::argument(
+            "--out",
+            format!("{}: the directory is not empty (frames go into a new or empty one)", args.out),
+        ));
     }
     for path in [Some(out), args.gif.as_deref().map(Path::new)].into_iter().flatten() {
         if !path.exists() {
-            check_writable(path).map_err(|e| e.to_string())?;
+            check_writable(path)?;
         }
     }
 
-    let gpu = Gpu::headless().map_err(|e| e.to_string())?;
+    let gpu = Gpu::headless()?;
     let samples = args.msaa.unwrap_or_else(|| suggested_samples(&gpu));
-    let mut renderer = Renderer::new(gpu, OFFSCREEN_FORMAT, samples).map_err(|e| format!("--msaa {samples}: {e}"))?;
+    let mut renderer = Renderer::new(gpu, OFFSCREEN_FORMAT, samples)
+        .map_err(|e| CliError::argument("--msaa", format!("{samples}: {e}")))?;
     let chosen = match (&args.scenario, &args.json) {
         (Some(path), None) => solve_mode(path, args)?,
         (None, Some(path)) => mode_from_json(path, args)?,
-        _ => return Err("give a scenario to solve (--scenario FILE) or a solution (--json FILE)".into()),
+        _ => {
+            return Err(CliError::Usage(
+                "give a scenario to solve (--scenario FILE) or a solution (--json FILE)".into(),
+            ))
+        }
     };
-    let mut scene = ModeScene::new(&chosen.model);
-    scene.set_mode(&chosen.shape).map_err(|e| e.to_string())?;
+    let mut scene = ModeScene::new(chosen.geometry);
+    scene.set_mode(&chosen.shape)?;
     let caption = if args.no_caption {
         None
     } else {
         let lines = [
-            format!("{} · μ = {:.3}", chosen.model.scenario.name, chosen.mu),
+            format!("{} · μ = {:.3}", chosen.name, chosen.mu),
             format!(
                 "f = {:.2} Hz · ζ = {:.4} · wavelength {:.1} mm",
-                chosen.frequency_hz,
-                chosen.damping_ratio,
-                1e3 * chosen.wavelength
+                chosen.eigenvalue.frequency_hz,
+                chosen.eigenvalue.damping_ratio,
+                1e3 * chosen.eigenvalue.wavelength
             ),
         ];
         let px = (height as f32 / 32.0).max(12.0);
-        Some(std::sync::Arc::new(caption_panel(&lines, px).map_err(|e| e.to_string())?))
+        Some(std::sync::Arc::new(caption_panel(&lines, px)?))
     };
     let settings = FrameSettings {
         overlay: caption,
         scale_factor: args.scale,
-        growth_per_radian: chosen.growth_per_radian,
+        growth_per_radian: chosen.eigenvalue.real / chosen.eigenvalue.imag,
         view: View::Preset(view),
         width,
         height,
@@ -156,14 +168,13 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
         show_springs: args.springs,
         ..Default::default()
     };
-    let report = write_frames(&mut renderer, &scene, &settings, args.frames, out, args.gif.as_deref().map(Path::new))
-        .map_err(|e| e.to_string())?;
+    let report = write_frames(&mut renderer, &scene, &settings, args.frames, out, args.gif.as_deref().map(Path::new))?;
     let stages = &report.stages;
     say!(
         "mode {:.3} Hz, zeta {:.5}: wrote {} frames ({}x{}, {}x MSAA, view {}) into {}, {:.1} ms per frame \
          (wall time / frames; stages, overlapping: render + readback {:.1} ms, PNG encode {:.1} ms, write {:.1} ms)",
-        chosen.frequency_hz,
-        chosen.damping_ratio,
+        chosen.eigenvalue.frequency_hz,
+        chosen.eigenvalue.damping_ratio,
         report.files.len(),
         width,
         height,
@@ -181,78 +192,70 @@ pub fn run(args: &ExportArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn solve_mode(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
-    let scenario = Scenario::load(path, &args.overrides).map_err(|e| e.to_string())?;
-    let band = band_for(&args.band, &scenario)?;
-    let analysis = Analysis::run(&scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
-    let parameters = SolveParameters::from_scenario(&scenario);
-    let solution =
-        analysis.solve(&parameters, band, Shapes::None, &mut Timings::default()).map_err(|e| e.to_string())?;
-    let eigenvalue = match args.mode {
+/// The mode solved here: its shape from its modal vector, as the viewer
+/// expands it.
+fn solve_mode(path: &str, args: &ExportArgs) -> Result<Chosen, CliError> {
+    let scenario = Scenario::load(path, &args.overrides)?;
+    let band = Band::parse(&args.band)?.within_cutoff(scenario.analysis.cutoff_hz)?;
+    let solved = AnalysisCache::new(1).solve(&scenario, band, Shapes::None, &mut Timings::default())?;
+    let solution = &solved.solution;
+    let index = match args.mode {
         Some(k) => {
-            let mut by_frequency = solution.eigenvalues.clone();
-            by_frequency.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-            *by_frequency
-                .get(k - 1)
-                .ok_or_else(|| format!("--mode {k}: only {} modes in the band", by_frequency.len()))?
+            let mut by_frequency: Vec<usize> = (0..solution.eigenvalues.len()).collect();
+            by_frequency.sort_by(|&a, &b| {
+                solution.eigenvalues[a].frequency_hz.total_cmp(&solution.eigenvalues[b].frequency_hz)
+            });
+            *by_frequency.get(k - 1).ok_or_else(|| {
+                CliError::argument("--mode", format!("{k}: only {} modes in the band", by_frequency.len()))
+            })?
         }
-        None => *solution.eigenvalues.first().ok_or("no mode in the band")?,
+        None if solution.eigenvalues.is_empty() => return Err(CliError::Usage(format!("no mode in {band}"))),
+        None => 0,
     };
-    let pencil = analysis.stability.pencil(&parameters).map_err(|e| e.to_string())?;
-    let mode = analysis
+    let a = &solved.analysis;
+    let (eigenvalue, parameters) = (solution.eigenvalues[index], solution.parameters);
+    let mode = a
         .stability
-        .mode(&analysis.model, &analysis.tied, &parameters, &pencil, &eigenvalue)
-        .map_err(|e| e.to_string())?;
+        .expand(&a.model, &a.tied, &parameters, &eigenvalue, &solution.modal[index])
+        .map_err(AnalysisError::from)?;
     Ok(Chosen {
+        geometry: SceneGeometry::new(&a.model),
+        name: scenario.name.clone(),
         shape: mode.shape,
         mu: parameters.mu,
-        frequency_hz: eigenvalue.frequency_hz,
-        damping_ratio: eigenvalue.damping_ratio,
-        wavelength: eigenvalue.wavelength,
-        growth_per_radian: eigenvalue.real / eigenvalue.imag,
-        model: analysis.model,
+        eigenvalue,
     })
 }
 
-fn mode_from_json(path: &str, args: &ExportArgs) -> Result<Chosen, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
-    let file: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{path}: not JSON: {e}"))?;
-    if file["format"] != crate::export::solution::SOLUTION_FORMAT {
-        return Err(format!("{path}: not a `railmodes solve --json` file (format {})", file["format"]));
+/// A mode of a `solve --json` file, on the model rebuilt from its scenario.
+fn mode_from_json(path: &str, args: &ExportArgs) -> Result<Chosen, CliError> {
+    let file = read_solution(Path::new(path))?;
+    if file.modes.is_empty() {
+        return Err(CliError::Usage(format!("{path} holds no mode shapes (solve --shapes unstable|all writes them)")));
     }
-    let scenario: Scenario =
-        serde_json::from_value(file["scenario"].clone()).map_err(|e| format!("{path}: scenario: {e}"))?;
-    let modes = file["modes"].as_array().filter(|m| !m.is_empty()).ok_or(format!("{path}: holds no mode shapes"))?;
     let mode = match args.mode {
-        Some(k) => modes.get(k - 1).ok_or_else(|| format!("--mode {k}: {path} holds {} mode shapes", modes.len()))?,
-        None => modes
+        Some(k) => file.modes.get(k - 1).ok_or_else(|| {
+            CliError::argument("--mode", format!("{k}: {path} holds {} mode shapes", file.modes.len()))
+        })?,
+        None => file
+            .modes
             .iter()
-            .min_by(|a, b| {
-                a["damping_ratio"].as_f64().unwrap_or(0.0).total_cmp(&b["damping_ratio"].as_f64().unwrap_or(0.0))
-            })
+            .min_by(|a, b| a.eigenvalue.damping_ratio.total_cmp(&b.eigenvalue.damping_ratio))
             .expect("non-empty"),
     };
-    let numbers = |key: &str| -> Result<Vec<f64>, String> {
-        mode[key]
-            .as_array()
-            .ok_or(format!("{path}: mode without {key}"))?
-            .iter()
-            .map(|v| v.as_f64().ok_or(format!("{path}: {key} holds a non-number")))
-            .collect()
-    };
-    let (re, im) = (numbers("shape_re")?, numbers("shape_im")?);
-    let model = Model::build(&scenario).map_err(|e| e.to_string())?;
-    if re.len() != model.ndof || im.len() != model.ndof {
-        return Err(format!("{path}: shapes have {} values, the scenario's model has {} DOFs", re.len(), model.ndof));
+    let model = Model::build(&file.scenario)?;
+    if mode.shape_re.len() != model.ndof {
+        return Err(CliError::Usage(format!(
+            "{path}: shapes have {} values, the scenario's model has {} DOFs",
+            mode.shape_re.len(),
+            model.ndof
+        )));
     }
-    let value = |key: &str| mode[key].as_f64().unwrap_or(f64::NAN);
     Ok(Chosen {
-        shape: re.iter().zip(&im).map(|(&a, &b)| c64::new(a, b)).collect(),
-        mu: file["parameters"]["mu"].as_f64().unwrap_or(f64::NAN),
-        frequency_hz: value("frequency_hz"),
-        damping_ratio: value("damping_ratio"),
-        wavelength: value("wavelength"),
-        growth_per_radian: value("real") / value("imag"),
-        model,
+        shape: mode.shape_re.iter().zip(&mode.shape_im).map(|(&a, &b)| c64::new(a, b)).collect(),
+        mu: file.parameters.mu,
+        eigenvalue: mode.eigenvalue,
+        geometry: SceneGeometry::new(&model),
+        name: file.scenario.name.clone(),
     })
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::ScenarioArgs;
+use super::{CliError, ScenarioArgs};
 use crate::export::inp::{export_inp, DeckOptions};
 use crate::output::check_writable;
 use crate::solver::model::Model;
@@ -27,13 +27,13 @@ pub struct ExportInpArgs {
     pub modes: usize,
 }
 
-pub fn run(args: &ExportInpArgs) -> Result<(), String> {
+pub fn run(args: &ExportInpArgs) -> Result<(), CliError> {
     let options = DeckOptions { wheelset_only: args.wheelset_only, modes: args.modes };
-    options.validate().map_err(|e| e.to_string())?;
-    check_writable(&args.out).map_err(|e| e.to_string())?;
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let model = Model::build(&scenario).map_err(|e| e.to_string())?;
-    let summary = export_inp(&model, &args.out, &options).map_err(|e| e.to_string())?;
+    options.validate()?;
+    check_writable(&args.out)?;
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let model = Model::build(&scenario)?;
+    let summary = export_inp(&model, &args.out, &options)?;
     say!(
         "input deck written to {}: {} nodes, {} elements, {} equations{}",
         args.out.display(),

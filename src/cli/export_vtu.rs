@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::modes::print_model;
-use super::{BandArgs, ScenarioArgs};
+use super::{BandArgs, CliError, ScenarioArgs};
 use crate::export::vtu::export_vtu;
 use crate::output::check_writable;
-use crate::solver::analysis::{Analysis, Shapes};
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::timings::Timings;
+use crate::solver::analysis::Shapes;
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
-use crate::solver::timings::Timings;
 
 #[derive(Args, Debug)]
 pub struct ExportVtuArgs {
@@ -34,35 +34,39 @@ pub enum ModeChoice {
     All,
 }
 
-pub fn run(args: &ExportVtuArgs) -> Result<(), String> {
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
+pub fn run(args: &ExportVtuArgs) -> Result<(), CliError> {
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
     let band = args.band.checked(&scenario)?;
     // The output is checked before the solve, not after a minute of work.
     let out = &args.out;
     if out.read_dir().is_ok_and(|mut entries| entries.next().is_some()) {
-        return Err(format!("--out {}: the directory is not empty (the files go into a new or empty one)", out.display()));
+        return Err(CliError::argument(
+            "--out",
+            format!("{}: the directory is not empty (the files go into a new or empty one)", out.display()),
+        ));
     }
     if !out.exists() {
-        check_writable(out).map_err(|e| e.to_string())?;
+        check_writable(out)?;
     }
-    let analysis = Analysis::run(&scenario, &mut Timings::default()).map_err(|e| e.to_string())?;
-    print_model(&analysis.model);
-    let parameters = SolveParameters::from_scenario(&scenario);
     let shapes = match args.modes {
         ModeChoice::Unstable => Shapes::Unstable(args.band.zeta),
         ModeChoice::All => Shapes::All,
     };
-    let solution = analysis.solve(&parameters, band, shapes, &mut Timings::default()).map_err(|e| e.to_string())?;
-    let written = export_vtu(&analysis.model, &solution.modes, &parameters, out).map_err(|e| e.to_string())?;
+    let solved = AnalysisCache::new(1).solve(&scenario, band, shapes, &mut Timings::default())?;
+    let (model, solution) = (&solved.analysis.model, &solved.solution);
+    print_model(model);
+    let written = export_vtu(model, &solution.modes, &solution.parameters, out)?;
     let total = solution.eigenvalues.len();
     let which = match args.modes {
-        ModeChoice::Unstable => format!("the {} unstable (zeta < {}) of the {total}", written.modes.len(), args.band.zeta),
+        ModeChoice::Unstable => {
+            format!("the {} unstable (zeta < {}) of the {total}", written.modes.len(), args.band.zeta)
+        }
         ModeChoice::All => format!("all {total}"),
     };
     say!(
         "wrote the mesh and {which} modes in {}-{} Hz ({} points, {} cells per file) into {}; open {} in ParaView",
-        band.0,
-        band.1,
+        band.low(),
+        band.high(),
         written.points,
         written.cells,
         out.display(),

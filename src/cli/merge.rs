@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::parse_band;
+use super::CliError;
 use crate::output::create_dir;
+use crate::solver::analysis::band::Band;
 use crate::study::plot::{plot_all, PlotLabels};
 use crate::study::table::merge;
 
@@ -37,20 +38,21 @@ pub struct MergeArgs {
     pub name: String,
 }
 
-pub fn run(args: &MergeArgs) -> Result<(), String> {
-    let band = parse_band(&args.band)?;
+pub fn run(args: &MergeArgs) -> Result<(), CliError> {
+    let band = Band::parse(&args.band)?;
     let paths: Vec<&Path> = args.tables.iter().map(PathBuf::as_path).collect();
-    let table = merge(&paths).map_err(|e| e.to_string())?;
-    table.write(&args.out).map_err(|e| e.to_string())?;
-    let sets = table.rows.windows(2).filter(|w| w[0].combination != w[1].combination).count() + usize::from(!table.rows.is_empty());
+    let table = merge(&paths)?;
+    table.write(&args.out)?;
+    let sets = table.rows.windows(2).filter(|w| w[0].combination != w[1].combination).count()
+        + usize::from(!table.rows.is_empty());
     say!("merged {} tables: {} parameter sets, {} rows -> {}", paths.len(), sets, table.rows.len(), args.out.display());
     if let Some(dir) = &args.plots {
         if table.rows.is_empty() {
-            return Err("--plots: the merged table has no rows to plot".into());
+            return Err(CliError::argument("--plots:", "the merged table has no rows to plot"));
         }
-        create_dir(dir).map_err(|e| e.to_string())?;
+        create_dir(dir)?;
         let labels = PlotLabels { scenario: args.name.clone(), band, zeta: args.zeta };
-        let written = plot_all(dir, &table, &labels).map_err(|e| e.to_string())?;
+        let written = plot_all(dir, &table, &labels)?;
         say!("plots: {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     Ok(())

@@ -2,7 +2,10 @@
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::solver::analysis::band::Band;
 use crate::solver::scenario::Scenario;
+
+pub use error::CliError;
 
 #[derive(Parser, Debug)]
 #[command(name = "railmodes", version, about = "Friction-induced unstable vibration modes of a wheelset-track system")]
@@ -60,39 +63,15 @@ pub struct BandArgs {
 }
 
 impl BandArgs {
-    /// The band as (MIN, MAX) Hz.
-    pub fn parse(&self) -> Result<(f64, f64), String> {
-        parse_band(&self.band)
+    /// The band as given.
+    pub fn parse(&self) -> Result<Band, CliError> {
+        Ok(Band::parse(&self.band)?)
     }
 
     /// The band, checked against the scenario's normal-mode cutoff.
-    pub fn checked(&self, scenario: &Scenario) -> Result<(f64, f64), String> {
-        band_for(&self.band, scenario)
+    pub fn checked(&self, scenario: &Scenario) -> Result<Band, CliError> {
+        Ok(self.parse()?.within_cutoff(scenario.analysis.cutoff_hz)?)
     }
-}
-
-/// `MIN:MAX` in Hz, 0 ≤ MIN < MAX.
-fn parse_band(text: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("--band expects MIN:MAX in Hz with 0 <= MIN < MAX, got `{text}`");
-    let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
-    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
-    let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
-    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
-        return Err(bad());
-    }
-    Ok((lo, hi))
-}
-
-/// The band, checked against the scenario's normal-mode cutoff.
-fn band_for(text: &str, scenario: &Scenario) -> Result<(f64, f64), String> {
-    let band = parse_band(text)?;
-    if band.1 > scenario.analysis.cutoff_hz {
-        return Err(format!(
-            "--band top {} Hz is above the normal-mode cutoff analysis.cutoff_hz = {} Hz",
-            band.1, scenario.analysis.cutoff_hz
-        ));
-    }
-    Ok(band)
 }
 
 /// Prints a line to stdout. A closed pipe (`railmodes modes ... | head`)
@@ -108,6 +87,7 @@ macro_rules! say {
     }};
 }
 
+mod error;
 mod export;
 mod export_inp;
 mod export_vtu;
@@ -120,7 +100,7 @@ mod threshold;
 mod view;
 
 /// Runs a parsed command; every failure is one line for the user.
-pub fn run(cli: Cli) -> Result<(), String> {
+pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command.unwrap_or_else(|| Command::View(view::ViewArgs::defaults())) {
         Command::View(args) => view::run(&args),
         Command::Modes(args) => modes::run(&args),

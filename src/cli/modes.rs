@@ -6,14 +6,14 @@ use std::path::PathBuf;
 use clap::Args;
 use serde::Serialize;
 
-use super::ScenarioArgs;
+use super::{CliError, ScenarioArgs};
 use crate::export::export_matrices;
 use crate::output::{check_writable, write_atomic};
+use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
+use crate::solver::analysis::timings::Timings;
+use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::{Model, ModelCounts};
-use crate::solver::modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::scenario::Scenario;
-use crate::solver::statics::StaticContactForces;
-use crate::solver::timings::Timings;
 
 #[derive(Args, Debug)]
 pub struct ModesArgs {
@@ -51,26 +51,32 @@ struct ModesReport<'a> {
     modes: &'a [ModeRow],
 }
 
-pub fn run(args: &ModesArgs) -> Result<(), String> {
+pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     for path in args.json.iter().chain(&args.csv) {
-        check_writable(path).map_err(|e| e.to_string())?;
+        check_writable(path)?;
     }
     let mut timings = Timings::default();
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
-    let model = timings.time("assembly", || Model::build(&scenario)).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let model = timings.time("assembly", || Model::build(&scenario))?;
     print_model(&model);
     if let Some(dir) = &args.export_matrices {
-        timings.time("export matrices", || export_matrices(&model, dir)).map_err(|e| e.to_string())?;
+        timings.time("export matrices", || export_matrices(&model, dir))?;
         say!("matrices written to {}", dir.display());
     }
-    let tied = timings.time("contact ties", || TiedSystem::new(&model)).map_err(|e| e.to_string())?;
-    let analysis = NormalModeAnalysis::run(&model, &tied, &mut timings).map_err(|e| e.to_string())?;
+    let tied = timings.time("contact ties", || TiedSystem::new(&model))?;
+    let analysis = NormalModeAnalysis::run(&model, &tied, &mut timings)?;
     let rows: Vec<ModeRow> = analysis
         .frequencies_hz()
         .iter()
         .zip(&analysis.energy_shares)
         .enumerate()
-        .map(|(i, (&f, s))| ModeRow { index: i + 1, frequency_hz: f, high_rail: s[0], low_rail: s[1], wheelset: s[2] })
+        .map(|(i, (&f, s))| ModeRow {
+            index: i + 1,
+            frequency_hz: f,
+            high_rail: s.high_rail,
+            low_rail: s.low_rail,
+            wheelset: s.wheelset,
+        })
         .collect();
     let counted = if analysis.modes.map.is_some() { " of the wheelset-reduced pencil" } else { "" };
     say!(
@@ -86,11 +92,14 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
         write_atomic(path, |w| {
             writeln!(w, "index,frequency_hz,high_rail_energy,low_rail_energy,wheelset_energy")?;
             for r in &rows {
-                writeln!(w, "{},{:.9e},{:.6},{:.6},{:.6}", r.index, r.frequency_hz, r.high_rail, r.low_rail, r.wheelset)?;
+                writeln!(
+                    w,
+                    "{},{:.9e},{:.6},{:.6},{:.6}",
+                    r.index, r.frequency_hz, r.high_rail, r.low_rail, r.wheelset
+                )?;
             }
             Ok(())
-        })
-        .map_err(|e| e.to_string())?;
+        })?;
     }
     if let Some(path) = &args.json {
         let report = ModesReport {
@@ -100,8 +109,8 @@ pub fn run(args: &ModesArgs) -> Result<(), String> {
             cutoff_hz: scenario.analysis.cutoff_hz,
             modes: &rows,
         };
-        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        write_atomic(path, |w| w.write_all(text.as_bytes())).map_err(|e| e.to_string())?;
+        let text = serde_json::to_string_pretty(&report).expect("a report of numbers and names serialises");
+        write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
     if args.timings {
         say!("\ntimings:");
@@ -127,7 +136,10 @@ pub(super) fn print_model(model: &Model) {
     let s = &model.statics;
     say!(
         "static contact forces: N_L = {:.1} N, N_R = {:.1} N; creep forces mu*N: {:.1} N, {:.1} N",
-        s.normal[0], s.normal[1], s.friction[0], s.friction[1]
+        s.normal[0],
+        s.normal[1],
+        s.friction[0],
+        s.friction[1]
     );
     say!(
         "  left over by the wheelset's y-z balance (carried by the suspension): Fx = {:.1} N, roll moment Mx = {:.1} N m",

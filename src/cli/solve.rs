@@ -7,13 +7,13 @@ use std::path::Path;
 use clap::{Args, ValueEnum};
 
 use super::modes::print_model;
-use super::{BandArgs, ScenarioArgs};
+use super::{BandArgs, CliError, ScenarioArgs};
 use crate::export::{export_matrices, export_reduced_system, solution_csv, solution_json};
 use crate::output::check_writable;
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
-use crate::solver::timings::Timings;
 
 #[derive(Args, Debug)]
 pub struct SolveArgs {
@@ -47,40 +47,38 @@ pub enum ShapeChoice {
     All,
 }
 
-pub fn run(args: &SolveArgs) -> Result<(), String> {
+pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let mut timings = Timings::default();
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
     let band = args.band.checked(&scenario)?;
     // Output paths are checked before the solve, not after a minute of work.
     for path in [&args.json, &args.csv].into_iter().flatten() {
-        check_writable(Path::new(path)).map_err(|e| e.to_string())?;
+        check_writable(Path::new(path))?;
     }
-    let analysis = Analysis::run(&scenario, &mut timings).map_err(|e| e.to_string())?;
-    print_model(&analysis.model);
-    let parameters = SolveParameters::from_scenario(&scenario);
     let shapes = match args.shapes {
         ShapeChoice::None => Shapes::None,
         ShapeChoice::Unstable => Shapes::Unstable(args.band.zeta),
         ShapeChoice::All => Shapes::All,
     };
-    let solution = analysis.solve(&parameters, band, shapes, &mut timings).map_err(|e| e.to_string())?;
-    print_solution(&analysis, &solution, args.band.zeta);
+    let solved = AnalysisCache::new(1).solve(&scenario, band, shapes, &mut timings)?;
+    let (analysis, solution) = (&*solved.analysis, &solved.solution);
+    print_model(&analysis.model);
+    print_solution(analysis, solution, args.band.zeta);
 
     if let Some(path) = &args.json {
-        timings.time("json", || solution_json(Path::new(path), &analysis, &solution, args.band.zeta)).map_err(|e| e.to_string())?;
+        timings.time("json", || solution_json(Path::new(path), analysis, solution, args.band.zeta))?;
         say!("wrote {path}");
     }
     if let Some(path) = &args.csv {
-        solution_csv(Path::new(path), &solution, args.band.zeta).map_err(|e| e.to_string())?;
+        solution_csv(Path::new(path), solution, args.band.zeta)?;
         say!("wrote {path}");
     }
     if let Some(dir) = &args.export_matrices {
         let dir = Path::new(dir);
         timings.time("export matrices", || {
             export_matrices(&analysis.model, dir)?;
-            export_reduced_system(&analysis, &solution, dir)
-        })
-        .map_err(|e| e.to_string())?;
+            export_reduced_system(analysis, solution, dir)
+        })?;
         say!("wrote K, M, C, the projected and the reduced M_r, C_r, K_r and their description into {}", dir.display());
     }
     if args.timings {
@@ -104,8 +102,8 @@ fn print_solution(analysis: &Analysis, solution: &ComplexSolution, zeta: f64) {
         analysis.model.scenario.analysis.cutoff_hz,
         solution.method,
         solution.eigenvalues.len(),
-        solution.band.0,
-        solution.band.1,
+        solution.band.low(),
+        solution.band.high(),
     );
     say!("{:>11} {:>11} {:>14} {:>9}", "f [Hz]", "zeta", "wavelength [m]", "");
     for e in &solution.eigenvalues {
@@ -134,9 +132,9 @@ fn print_solution(analysis: &Analysis, solution: &ComplexSolution, zeta: f64) {
             e.frequency_hz,
             e.damping_ratio,
             e.wavelength,
-            100.0 * m.location[0],
-            100.0 * m.location[1],
-            100.0 * m.location[2],
+            100.0 * m.location.high_rail,
+            100.0 * m.location.low_rail,
+            100.0 * m.location.wheelset,
             m.normal_force[0].norm(),
             m.normal_force[1].norm()
         );

@@ -8,8 +8,8 @@ use std::sync::Arc;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::{BandArgs, ScenarioArgs};
-use crate::output::create_dir;
+use super::{BandArgs, CliError, ScenarioArgs};
+use crate::output::{create_dir, OutputError};
 use crate::solver::scenario::{Scenario, ScenarioError};
 use crate::study::plan::{Plan, Shard};
 use crate::study::plot::{plot_all, PlotLabels};
@@ -57,23 +57,23 @@ impl Progress for Bar {
     }
 }
 
-pub fn run(args: &SweepArgs) -> Result<(), String> {
-    let variables = parse_all(&args.vary).map_err(|e| e.to_string())?;
-    let shard = args.shard.as_deref().map(Shard::parse).transpose().map_err(|e| e.to_string())?;
+pub fn run(args: &SweepArgs) -> Result<(), CliError> {
+    let variables = parse_all(&args.vary)?;
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let path = &args.scenario.scenario;
     let text = std::fs::read_to_string(path)
-        .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() }.to_string())?;
-    let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides).map_err(|e| e.to_string())?;
+        .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() })?;
+    let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides)?;
     let band = args.band.checked(&base)?;
-    let plan = Plan::new(&text, path, &args.scenario.overrides, variables, shard).map_err(|e| e.to_string())?;
+    let plan = Plan::new(&text, path, &args.scenario.overrides, variables, shard)?;
 
-    create_dir(&args.out).map_err(|e| e.to_string())?;
+    create_dir(&args.out)?;
     let table_path = match shard {
         None => args.out.join("modes.csv"),
         Some(s) => args.out.join(format!("modes-shard-{}-of-{}.csv", s.index, s.count)),
     };
     let stream = RowStream::create(&table_path, &plan.variables.iter().map(|v| v.key.clone()).collect::<Vec<_>>())
-        .map_err(|e| format!("cannot write {}: {e}", table_path.display()))?;
+        .map_err(|e| OutputError::new(&table_path, e))?;
 
     let bar = ProgressBar::with_draw_target(
         Some(plan.combinations.len() as u64),
@@ -81,7 +81,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     );
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} parameter sets, {msg}, eta {eta}")
-            .map_err(|e| e.to_string())?
+            .expect("the progress template is valid")
             .progress_chars("=> "),
     );
     // First Ctrl-C: no new solves, the finished ones are written out.
@@ -95,13 +95,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             }
             bar.println("interrupted: finishing the solves in progress (Ctrl-C again to quit now)");
         })
-        .map_err(|e| format!("cannot catch Ctrl-C: {e}"))?;
+        .map_err(|e| CliError::Usage(format!("cannot catch Ctrl-C: {e}")))?;
     }
 
     let options = SweepOptions { band, zeta: args.band.zeta };
     let outcome = run_sweep(&plan, options, Some(&stream), &stop, &Bar(bar.clone()));
     bar.finish_and_clear();
-    outcome.table.write(&table_path).map_err(|e| e.to_string())?;
+    outcome.table.write(&table_path)?;
     let solved = plan.combinations.len() - outcome.failures.len() - outcome.skipped;
     let unstable = outcome.table.rows.iter().filter(|r| r.unstable).count();
     say!(
@@ -126,22 +126,22 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     );
     if shard.is_none() && !outcome.table.rows.is_empty() {
         let labels = PlotLabels { scenario: base.name.clone(), band, zeta: args.band.zeta };
-        let written = plot_all(&args.out, &outcome.table, &labels).map_err(|e| e.to_string())?;
+        let written = plot_all(&args.out, &outcome.table, &labels)?;
         say!("plots: {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     if outcome.skipped > 0 {
-        return Err(format!(
+        return Err(CliError::Usage(format!(
             "interrupted: {solved} of {} parameter sets are in {}",
             plan.combinations.len(),
             table_path.display()
-        ));
+        )));
     }
     if let Some(first) = outcome.failures.first() {
-        return Err(format!(
+        return Err(CliError::Usage(format!(
             "{} parameter sets failed (first: {first}); the others are in {}",
             outcome.failures.len(),
             table_path.display()
-        ));
+        )));
     }
     Ok(())
 }

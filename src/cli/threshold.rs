@@ -3,11 +3,11 @@
 
 use clap::Args;
 
-use super::{BandArgs, ScenarioArgs};
+use super::{BandArgs, CliError, ScenarioArgs};
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::scenario::keys::Role;
 use crate::solver::scenario::{Scenario, ScenarioError};
-use crate::study::analyses::Analyses;
 use crate::study::threshold::Search;
-use crate::study::vary::Role;
 
 #[derive(Args, Debug)]
 pub struct ThresholdArgs {
@@ -33,8 +33,8 @@ pub struct ThresholdArgs {
 }
 
 /// `LOW:HIGH`, two finite numbers with LOW < HIGH.
-fn parse_range(text: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("--range expects LOW:HIGH with LOW < HIGH, got `{text}`");
+fn parse_range(text: &str) -> Result<(f64, f64), CliError> {
+    let bad = || CliError::argument("--range", format!("expects LOW:HIGH with LOW < HIGH, got `{text}`"));
     let (lo, hi) = text.split_once(':').ok_or_else(bad)?;
     let (lo, hi): (f64, f64) = (lo.trim().parse().map_err(|_| bad())?, hi.trim().parse().map_err(|_| bad())?);
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -43,20 +43,20 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
     Ok((lo, hi))
 }
 
-pub fn run(args: &ThresholdArgs) -> Result<(), String> {
+pub fn run(args: &ThresholdArgs) -> Result<(), CliError> {
     let range = match (&args.range, args.param.as_str()) {
         (Some(text), _) => parse_range(text)?,
         (None, "mu" | "friction.mu") => (0.0, 0.8),
-        (None, key) => return Err(format!("--param {key} needs --range LOW:HIGH")),
+        (None, key) => return Err(CliError::argument("--param", format!("{key} needs --range LOW:HIGH"))),
     };
     let tolerance = args.tolerance.unwrap_or(1e-3 * (range.1 - range.0));
     if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(format!("--tolerance must be a positive number, got {tolerance}"));
+        return Err(CliError::argument("--tolerance", format!("must be a positive number, got {tolerance}")));
     }
     let path = &args.scenario.scenario;
     let text = std::fs::read_to_string(path)
-        .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() }.to_string())?;
-    let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides).map_err(|e| e.to_string())?;
+        .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() })?;
+    let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides)?;
     let band = args.band.checked(&base)?;
     let search = Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.band.zeta);
     let cost = match search.role() {
@@ -65,7 +65,7 @@ pub fn run(args: &ThresholdArgs) -> Result<(), String> {
     };
     say!("bisecting {} in {}:{} to {tolerance:e} ({cost}) ...", search.key, range.0, range.1);
     // One analysis kept: a structural key never returns to a value.
-    let found = search.find(range, tolerance, &mut Analyses::new(1)).map_err(|e| e.to_string())?;
+    let found = search.find(range, tolerance, &mut AnalysisCache::new(1))?;
     let t = &found.threshold;
     let m = &t.mode;
     say!(

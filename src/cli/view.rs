@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser};
 
-use super::BandArgs;
+use super::{BandArgs, CliError};
 
 #[derive(Args, Debug)]
 pub struct ViewArgs {
@@ -45,7 +45,7 @@ impl ViewArgs {
     }
 }
 
-pub fn run(args: &ViewArgs) -> Result<(), String> {
+pub fn run(args: &ViewArgs) -> Result<(), CliError> {
     let band = args.band.parse()?;
     #[cfg(feature = "viewer")]
     {
@@ -53,18 +53,21 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
         crate::viewer::run(ViewerOptions {
             scenario_path: args.scenario.clone(),
             overrides: args.overrides.clone(),
-            band,
+            band: (band.low(), band.high()),
             zeta: args.band.zeta,
             presentation: args.presentation,
             teaching: args.teaching,
             benchmark: args.benchmark.clone().map(|screenshot| Benchmark { screenshot, frames: args.benchmark_frames }),
         })
+        .map_err(CliError::Usage)
     }
     #[cfg(not(feature = "viewer"))]
     {
         let _ = band;
-        Err("this railmodes was built without the viewer (cargo feature `viewer`); \
+        Err(CliError::Usage(
+            "this railmodes was built without the viewer (cargo feature `viewer`); \
              headless: `railmodes solve`, `railmodes export`, `railmodes --help`"
-            .into())
+                .into(),
+        ))
     }
 }

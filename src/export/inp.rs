@@ -41,9 +41,9 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::output::{write_atomic, OutputError};
-use crate::solver::contact::Side;
+use crate::solver::model::contact::Side;
+use crate::solver::model::section::{SectionError, SectionProperties};
 use crate::solver::model::{GroundSupport, Model, SupportKind};
-use crate::solver::section::{SectionError, SectionProperties};
 
 /// Young's modulus of the offset arms over the steel's: an arm is then of the
 /// order of 1e13 N/m stiff, by estimate a thousand times a wheel tread node's
@@ -176,7 +176,16 @@ impl<'a> DeckWriter<'a> {
         section: Option<&'a SectionProperties>,
     ) -> Self {
         let model_nodes = if options.wheelset_only { model.wheelset.mesh.nodes.len() } else { model.positions.len() };
-        DeckWriter { model, options, supports, section, model_nodes, extra_nodes: Vec::new(), arms: Vec::new(), elements: 0 }
+        DeckWriter {
+            model,
+            options,
+            supports,
+            section,
+            model_nodes,
+            extra_nodes: Vec::new(),
+            arms: Vec::new(),
+            elements: 0,
+        }
     }
 
     fn add_node(&mut self, p: DVec3) -> usize {
@@ -272,7 +281,13 @@ impl<'a> DeckWriter<'a> {
             writeln!(w, "**")?;
             writeln!(w, "** APPROXIMATIONS (ccx 2.20 cannot take railmodes' rails exactly; see docs/calculix.md)")?;
             writeln!(w, "** 1. Rail section. railmodes: Timoshenko beams with")?;
-            writeln!(w, "**    A = {} m2, I_vertical = {} m4, I_lateral = {} m4,", real(s.area), real(s.i_vertical), real(s.i_lateral))?;
+            writeln!(
+                w,
+                "**    A = {} m2, I_vertical = {} m4, I_lateral = {} m4,",
+                real(s.area),
+                real(s.i_vertical),
+                real(s.i_lateral)
+            )?;
             writeln!(w, "**    J = {} m4, torsional inertia rho (I_vertical + I_lateral),", real(s.torsion_constant))?;
             let kga = |kappa: f64| real(kappa * mat.shear_modulus() * s.area);
             writeln!(
@@ -281,9 +296,17 @@ impl<'a> DeckWriter<'a> {
                 kga(s.shear_coefficient_vertical),
                 kga(s.shear_coefficient_lateral)
             )?;
-            writeln!(w, "**    ccx has no beam section with independent I_v, I_l, J and kappa that runs in *FREQUENCY")?;
+            writeln!(
+                w,
+                "**    ccx has no beam section with independent I_v, I_l, J and kappa that runs in *FREQUENCY"
+            )?;
             writeln!(w, "**    (SECTION=GENERAL needs the U1 element: no mass matrix in ccx 2.20, torsion G I_p).")?;
-            writeln!(w, "**    Written: B31, RECT {} x {} m (I_v and I_l exact),", real(rect.width), real(rect.height))?;
+            writeln!(
+                w,
+                "**    Written: B31, RECT {} x {} m (I_v and I_l exact),",
+                real(rect.width),
+                real(rect.height)
+            )?;
             writeln!(w, "**    density {} kg/m3 (rho A exact). Versus railmodes:", real(rect.density))?;
             writeln!(
                 w,
@@ -293,7 +316,10 @@ impl<'a> DeckWriter<'a> {
                 s.area / rect.area()
             )?;
             writeln!(w, "** 2. Rigid offsets (sleeper spring points on the foot, contact points on the head) are")?;
-            writeln!(w, "**    massless B31 arms with E x {ARM_STIFFENING:e}: ccx drops beam rotations from *EQUATION")?;
+            writeln!(
+                w,
+                "**    massless B31 arms with E x {ARM_STIFFENING:e}: ccx drops beam rotations from *EQUATION"
+            )?;
             writeln!(w, "**    unless the node is a knot; the arms make it one.")?;
         }
         writeln!(w, "**\n*HEADING\nrailmodes scenario {}: {}", m.scenario.name, scope)
@@ -331,7 +357,12 @@ impl<'a> DeckWriter<'a> {
         let mat = &self.model.scenario.material;
         let rect = EquivalentRectangle::new(section, mat.density);
         writeln!(w, "**\n** Rails (approximated: see the header)")?;
-        writeln!(w, "*MATERIAL, NAME=RAIL_EQUIVALENT\n*ELASTIC\n{}, {}", real(mat.youngs_modulus), real(mat.poisson_ratio))?;
+        writeln!(
+            w,
+            "*MATERIAL, NAME=RAIL_EQUIVALENT\n*ELASTIC\n{}, {}",
+            real(mat.youngs_modulus),
+            real(mat.poisson_ratio)
+        )?;
         writeln!(w, "*DENSITY\n{}", real(rect.density))?;
         for rail in &self.model.rails {
             let name = rail_name(rail.side);
@@ -350,7 +381,12 @@ impl<'a> DeckWriter<'a> {
             return Ok(());
         }
         writeln!(w, "** Rigid offsets from the beam axis (approximated: see the header)")?;
-        writeln!(w, "*MATERIAL, NAME=RIGID_ARM\n*ELASTIC\n{}, {}", real(ARM_STIFFENING * mat.youngs_modulus), real(mat.poisson_ratio))?;
+        writeln!(
+            w,
+            "*MATERIAL, NAME=RIGID_ARM\n*ELASTIC\n{}, {}",
+            real(ARM_STIFFENING * mat.youngs_modulus),
+            real(mat.poisson_ratio)
+        )?;
         writeln!(w, "*DENSITY\n0.")?;
         writeln!(w, "*ELEMENT, TYPE=B31, ELSET=RIGID_ARMS")?;
         for (node, point) in self.arms.clone() {
@@ -384,7 +420,8 @@ impl<'a> DeckWriter<'a> {
                     let set = format!("DASHPOT_{name}");
                     writeln!(w, "*ELEMENT, TYPE=DASHPOTA, ELSET={set}")?;
                     for &i in members {
-                        let ground = grounds[i].ok_or_else(|| io::Error::other("a damped support has no ground node"))?;
+                        let ground =
+                            grounds[i].ok_or_else(|| io::Error::other("a damped support has no ground node"))?;
                         let id = self.next_element();
                         writeln!(w, "{id}, {}, {ground}", points[i])?;
                     }
@@ -537,7 +574,7 @@ mod tests {
     /// every damper equal to its spring: the model's damping matrix is then
     /// the stiffness of its springs to ground alone.
     fn coarse_model_with_c_equal_k() -> Model {
-        let text = include_str!("../../assets/curved-r300.toml");
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml"));
         let base = Scenario::from_toml_str(text, "curved-r300", &[]).unwrap();
         let (su, sl) = (&base.suspension, &base.sleeper);
         let overrides = [
@@ -555,7 +592,8 @@ mod tests {
 
     #[test]
     fn reals_fit_ccx_fields_and_round_trip() {
-        for x in [0.0, -0.0, 1e7, 7800.0, 0.3, -1.0298245444234e-1, -9.876543210987654e-10, 1.2345678901234567e-300, 2.1e15]
+        for x in
+            [0.0, -0.0, 1e7, 7800.0, 0.3, -1.0298245444234e-1, -9.876543210987654e-10, 1.2345678901234567e-300, 2.1e15]
         {
             let s = real(x);
             assert!(s.len() <= FIELD_WIDTH && s.contains('.'), "{x} -> {s}");

@@ -4,8 +4,10 @@
 //! With a complex solve, also the projected and the full reduced
 //! non-symmetric matrices (`scripts/check_complex.py` solves them with scipy).
 //! `inp` writes the model as an ABAQUS/CalculiX input deck; `solution` the
-//! JSON and CSV of a complex solve.
+//! JSON and CSV of a complex solve; `vtu` the ParaView files of the modes;
+//! `frames` a mode's animation as PNG frames and a GIF.
 
+pub mod frames;
 pub mod inp;
 pub mod solution;
 pub mod vtu;
@@ -20,10 +22,11 @@ use faer::Mat;
 use serde::Serialize;
 
 use crate::output::{create_dir, write_atomic, OutputError};
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::stability::{ComplexEigenvalue, SolveParameters};
 use crate::solver::analysis::{Analysis, ComplexSolution};
-use crate::solver::stability::{ComplexEigenvalue, SolveParameters};
-use crate::solver::constraints::LinearConstraint;
-use crate::solver::contact::Side;
+use crate::solver::model::constraints::LinearConstraint;
+use crate::solver::model::contact::Side;
 use crate::solver::model::Model;
 
 /// Writes a sparse matrix, 1-based indices: a symmetric one as its lower
@@ -134,17 +137,15 @@ pub fn export_matrices(model: &Model, dir: &Path) -> Result<(), OutputError> {
         cutoff_hz: model.scenario.analysis.cutoff_hz,
         files: ["K.mtx", "M.mtx", "C.mtx"],
     };
-    let json = serde_json::to_string_pretty(&export).map_err(|e| OutputError {
-        path: dir.join("model.json").display().to_string(),
-        cause: e.to_string(),
-    })?;
+    let json = serde_json::to_string_pretty(&export)
+        .map_err(|e| OutputError { path: dir.join("model.json").display().to_string(), cause: e.to_string() })?;
     write_atomic(&dir.join("model.json"), |w| w.write_all(json.as_bytes()))
 }
 
 #[derive(Serialize)]
 struct ComplexExport<'a> {
     parameters: &'a SolveParameters,
-    band: (f64, f64),
+    band: Band,
     /// DOFs of the full reduced system (the tied DOFs q, n − m).
     reduced_dofs: usize,
     /// Normal modes of the projection.
@@ -174,7 +175,14 @@ pub fn export_reduced_system(analysis: &Analysis, solution: &ComplexSolution, di
         reduced_dofs: reduced.mass.nrows(),
         projected_on: solution.projected_on,
         eigenvalues: &solution.eigenvalues,
-        files: ["projected_M.mtx", "projected_C.mtx", "projected_K.mtx", "reduced_M.mtx", "reduced_C.mtx", "reduced_K.mtx"],
+        files: [
+            "projected_M.mtx",
+            "projected_C.mtx",
+            "projected_K.mtx",
+            "reduced_M.mtx",
+            "reduced_C.mtx",
+            "reduced_K.mtx",
+        ],
     };
     let json = serde_json::to_string_pretty(&export).map_err(|e| failed(&e))?;
     write_atomic(&dir.join("complex.json"), |w| w.write_all(json.as_bytes()))

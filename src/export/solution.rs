@@ -6,14 +6,15 @@
 use std::io::Write;
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::output::{write_atomic, OutputError};
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters};
 use crate::solver::analysis::{Analysis, ComplexSolution};
+use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::{ContactPair, Model, Part};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters};
-use crate::solver::statics::StaticContactForces;
 
 /// Identifies the JSON layout; bumped when a field changes meaning.
 pub const SOLUTION_FORMAT: &str = "railmodes-solution/1";
@@ -26,7 +27,7 @@ struct SolutionFile<'a> {
     format: &'static str,
     scenario: &'a Scenario,
     parameters: &'a SolveParameters,
-    band: (f64, f64),
+    band: Band,
     zeta_threshold: f64,
     statics: &'a StaticContactForces,
     projected_on: usize,
@@ -69,7 +70,7 @@ struct Geometry<'a> {
     first_dof: &'a [usize],
     part: &'a [Part],
     /// Wheelset solids (node indices, ABAQUS C3D20 / C3D15 order as in
-    /// `solver::solid`).
+    /// `solver::model::elements::solid`).
     hex20: &'a [[usize; 20]],
     wedge15: &'a [[usize; 15]],
     rails: Vec<RailGeometry<'a>>,
@@ -78,7 +79,7 @@ struct Geometry<'a> {
 
 #[derive(Serialize)]
 struct RailGeometry<'a> {
-    side: crate::solver::contact::Side,
+    side: crate::solver::model::contact::Side,
     nodes: &'a [usize],
     /// The canted profile frame: profile y′ and z′ in global axes.
     lateral: [f64; 3],
@@ -111,9 +112,9 @@ fn mode_file(mode: &ComplexMode, zeta: f64) -> ModeFile<'_> {
     ModeFile {
         eigenvalue: &mode.eigenvalue,
         unstable: mode.eigenvalue.damping_ratio < zeta,
-        high_rail: mode.location[Part::HighRail.index()],
-        low_rail: mode.location[Part::LowRail.index()],
-        wheelset: mode.location[Part::Wheelset.index()],
+        high_rail: mode.location.high_rail,
+        low_rail: mode.location.low_rail,
+        wheelset: mode.location.wheelset,
         normal_force: mode.normal_force.map(|z| [z.re, z.im]),
         shape_re: mode.shape.iter().map(|z| z.re).collect(),
         shape_im: mode.shape.iter().map(|z| z.im).collect(),
@@ -121,7 +122,12 @@ fn mode_file(mode: &ComplexMode, zeta: f64) -> ModeFile<'_> {
 }
 
 /// Writes the solution as JSON (atomically).
-pub fn solution_json(path: &Path, analysis: &Analysis, solution: &ComplexSolution, zeta: f64) -> Result<(), OutputError> {
+pub fn solution_json(
+    path: &Path,
+    analysis: &Analysis,
+    solution: &ComplexSolution,
+    zeta: f64,
+) -> Result<(), OutputError> {
     let model = &analysis.model;
     let file = SolutionFile {
         format: SOLUTION_FORMAT,
@@ -153,9 +159,9 @@ pub fn solution_csv(path: &Path, solution: &ComplexSolution, zeta: f64) -> Resul
             let shape = match mode {
                 Some(m) => format!(
                     "{},{},{},{},{}",
-                    m.location[0],
-                    m.location[1],
-                    m.location[2],
+                    m.location.high_rail,
+                    m.location.low_rail,
+                    m.location.wheelset,
                     m.normal_force[0].norm(),
                     m.normal_force[1].norm()
                 ),
@@ -174,4 +180,63 @@ pub fn solution_csv(path: &Path, solution: &ComplexSolution, zeta: f64) -> Resul
         }
         Ok(())
     })
+}
+
+/// What another command reads back from a `solve --json` file: the scenario
+/// as solved, μ, and the modes with their shapes.
+#[derive(Debug, Deserialize)]
+pub struct StoredSolution {
+    pub format: String,
+    pub scenario: Scenario,
+    pub parameters: StoredParameters,
+    pub modes: Vec<StoredMode>,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct StoredParameters {
+    pub mu: f64,
+}
+
+/// One mode of the file: its eigenvalue and its shape on the model's DOFs.
+#[derive(Debug, Deserialize)]
+pub struct StoredMode {
+    #[serde(flatten)]
+    pub eigenvalue: ComplexEigenvalue,
+    pub shape_re: Vec<f64>,
+    pub shape_im: Vec<f64>,
+}
+
+/// Why a solution file could not be read back; one line each.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("cannot read {path}: {cause}")]
+    Unreadable { path: String, cause: String },
+    #[error("{path} is not a `railmodes solve --json` file: {cause}")]
+    NotSolution { path: String, cause: String },
+    #[error("{path}: format `{found}`, this railmodes reads `{SOLUTION_FORMAT}`")]
+    Format { path: String, found: String },
+    #[error("{path}: mode {mode} has {re} real and {im} imaginary shape values")]
+    ShapeLengths { path: String, mode: usize, re: usize, im: usize },
+}
+
+/// Reads a `solve --json` file back, checking its format and that every
+/// mode's shape has as many real as imaginary values.
+pub fn read_solution(path: &Path) -> Result<StoredSolution, ReadError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ReadError::Unreadable { path: name.clone(), cause: e.to_string() })?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| ReadError::NotSolution { path: name.clone(), cause: e.to_string() })?;
+    let found = value.get("format").and_then(|f| f.as_str()).unwrap_or("none").to_string();
+    if found != SOLUTION_FORMAT {
+        return Err(ReadError::Format { path: name, found });
+    }
+    let stored: StoredSolution = serde_path_to_error::deserialize(value).map_err(|e| ReadError::NotSolution {
+        path: name.clone(),
+        cause: format!("field `{}`: {}", e.path(), e.inner().to_string().replace('\n', " ")),
+    })?;
+    if let Some((mode, m)) = stored.modes.iter().enumerate().find(|(_, m)| m.shape_re.len() != m.shape_im.len()) {
+        return Err(ReadError::ShapeLengths { path: name, mode: mode + 1, re: m.shape_re.len(), im: m.shape_im.len() });
+    }
+    Ok(stored)
 }

@@ -24,8 +24,8 @@ use vtkio::model::{
 };
 
 use crate::output::{create_dir, write_atomic, OutputError};
+use crate::solver::analysis::stability::{ComplexMode, SolveParameters};
 use crate::solver::model::{Model, Part, SupportKind};
-use crate::solver::stability::{ComplexMode, SolveParameters};
 
 /// Length of the line that draws a spring to ground, m: from the point the
 /// spring acts on to its fixed end, against the spring's axis (a vertical
@@ -116,10 +116,8 @@ impl VtuGrid {
                     Carrier::Offset { node: support.node, offset: support.offset },
                 )
             };
-            let ground = grid.add_point(
-                grid.points[attached] - SPRING_LINE_LENGTH * DVec3::AXES[support.axis],
-                Carrier::Ground,
-            );
+            let ground =
+                grid.add_point(grid.points[attached] - SPRING_LINE_LENGTH * DVec3::AXES[support.axis], Carrier::Ground);
             let kind = match support.kind {
                 SupportKind::Suspension => CellKind::SuspensionSpring,
                 SupportKind::Sleeper(_) => CellKind::SleeperSpring,
@@ -192,7 +190,10 @@ impl VtuGrid {
         let piece = UnstructuredGridPiece {
             points: self.points.iter().flat_map(|p| p.to_array()).collect::<Vec<f64>>().into(),
             cells: Cells {
-                cell_verts: VertexNumbers::XML { connectivity: self.connectivity.clone(), offsets: self.offsets.clone() },
+                cell_verts: VertexNumbers::XML {
+                    connectivity: self.connectivity.clone(),
+                    offsets: self.offsets.clone(),
+                },
                 types: self.types.clone(),
             },
             data: Attributes {
@@ -215,7 +216,8 @@ impl VtuGrid {
     /// Writes the grid with `point_fields` and the scalar `field_data` to
     /// `path` (atomically).
     fn write(&self, path: &Path, point_fields: Vec<Attribute>, field_data: &[(&str, f64)]) -> Result<(), OutputError> {
-        let failed = |cause: &dyn std::fmt::Display| OutputError { path: path.display().to_string(), cause: cause.to_string() };
+        let failed =
+            |cause: &dyn std::fmt::Display| OutputError { path: path.display().to_string(), cause: cause.to_string() };
         let mut xml = Vec::new();
         self.vtk(point_fields).write_xml(&mut xml).map_err(|e| failed(&e))?;
         let xml = with_field_data(xml, field_data).map_err(|e| failed(&e))?;
@@ -322,8 +324,9 @@ mod tests {
     #[test]
     fn wedge_permutation_keeps_every_edge_with_its_mid_node() {
         // (corner, corner, mid-edge node): VTK's table, and C3D15's
-        // (ABAQUS manual, C3D15 node numbering; the same as solver::solid's).
-        let vtk = [(0, 1, 6), (1, 2, 7), (2, 0, 8), (3, 4, 9), (4, 5, 10), (5, 3, 11), (0, 3, 12), (1, 4, 13), (2, 5, 14)];
+        // (ABAQUS manual, C3D15 node numbering; the same as solver::model::elements::solid's).
+        let vtk =
+            [(0, 1, 6), (1, 2, 7), (2, 0, 8), (3, 4, 9), (4, 5, 10), (5, 3, 11), (0, 3, 12), (1, 4, 13), (2, 5, 14)];
         let c3d15 = vtk;
         for (a, b, mid) in vtk {
             let (a, b, mid) = (WEDGE15_TO_VTK[a], WEDGE15_TO_VTK[b], WEDGE15_TO_VTK[mid]);

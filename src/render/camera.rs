@@ -6,7 +6,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use super::mesh::Landmarks;
+use super::primitives::Landmarks;
 
 /// A perspective camera in world coordinates (m), z up.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -25,10 +25,6 @@ pub enum RenderError {
     ShapeLength { expected: usize, got: usize },
     #[error("invalid frame settings: {0}")]
     Settings(String),
-    #[error("{0}")]
-    Output(#[from] crate::output::OutputError),
-    #[error("image encoding: {0}")]
-    Image(String),
 }
 
 /// An adapter, device and queue. Cheap to clone; a window viewer creates

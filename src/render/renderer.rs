@@ -12,7 +12,7 @@ use wgpu::util::DeviceExt;
 use super::camera::{Camera, View, ViewPreset};
 use super::frame::{check_samples, OffscreenTarget, TargetViews, DEFAULT_SAMPLES, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use super::gpu::{Gpu, RenderError};
-use super::mesh::{Chunk, Layer, ModalVertex, StaticVertex};
+use super::primitives::{Chunk, Layer, ModalVertex, StaticVertex};
 use super::scene::ModeScene;
 
 /// What the modal surfaces are coloured by.

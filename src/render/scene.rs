@@ -5,10 +5,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use faer::c64;
 use glam::Vec3;
 
-use crate::solver::model::Model;
-
 use super::gpu::RenderError;
-use super::mesh::{envelope, Landmarks, ModalVertex, SceneGeometry};
+use super::primitives::{envelope, Landmarks, ModalVertex};
+use super::surface::SceneGeometry;
 
 /// The automatic amplitude: the largest drawn displacement is this fraction
 /// of the wheel's rolling radius (before the user's factor).
@@ -29,12 +28,9 @@ pub struct ModeScene {
 }
 
 impl ModeScene {
-    /// The scene of a model, showing no mode (undeformed) until [`set_mode`](Self::set_mode).
-    pub fn new(model: &Model) -> ModeScene {
-        Self::from_geometry(SceneGeometry::new(model))
-    }
-
-    pub fn from_geometry(geometry: SceneGeometry) -> ModeScene {
+    /// The scene of a model's surface ([`SceneGeometry::new`]), showing no
+    /// mode (undeformed) until [`set_mode`](Self::set_mode).
+    pub fn new(geometry: SceneGeometry) -> ModeScene {
         let modal = vec![ModalVertex::default(); geometry.vertices.len()];
         ModeScene { id: NEXT_SCENE.fetch_add(1, Ordering::Relaxed), version: 0, geometry, modal, peak: 0.0 }
     }

@@ -1,34 +1,17 @@
-//! Finite element model of the wheelset–track system and its modes.
+//! The solver, in the order the data flows through it:
 //!
-//! The modules follow the data: the scenario (inputs) → material, rail
-//! section and wheelset geometry → element matrices (Timoshenko beams for the
-//! rails, quadratic solids for the wheelset) → contact directions and the
-//! static contact forces → global assembly and the contact ties → the eigen
-//! solvers → the normal modes of the tied system (`modes`, kept as a
-//! projection basis by `basis`) → the friction
-//! coupling and complex eigenvalues (`complex`, its undamped fast path
-//! `secular`, and `stability`).
+//! - [`scenario`]: the inputs (a TOML file and `--set` overrides), validated, and
+//!   [`scenario::keys`], which says which keys change the structure and which only the complex step.
+//! - [`model`]: the finite element model: rail section and track layout, the wheelset's geometry and
+//!   mesh, element matrices ([`model::elements`]: Timoshenko beams, quadratic solids), contacts, the
+//!   static contact forces, global assembly and the contact ties.
+//! - [`numerics`]: railway-free linear algebra: the symmetric eigen solvers ([`numerics::eigen`]) and
+//!   the quadratic eigenvalue problem ([`numerics::qep`]: dense QR of the balanced linearisation and the
+//!   secular equation of a diagonal-plus-low-rank pencil).
+//! - [`analysis`]: the paper's steps 3 and 4 on a model: the tied normal modes, the projection basis,
+//!   Yuan's friction elimination, the complex eigenvalues and what is read from them, the threshold
+//!   search, and a two-degree-of-freedom reference model.
 pub mod analysis;
-pub mod assembly;
-pub mod basis;
-pub mod beam;
-pub mod constraints;
-pub mod complex;
-pub mod contact;
-pub mod eigen;
-pub mod material;
 pub mod model;
-pub mod modes;
+pub mod numerics;
 pub mod scenario;
-pub mod secular;
-pub mod section;
-pub mod stability;
-pub mod solid;
-pub mod statics;
-pub mod threshold;
-pub mod timings;
-pub mod track;
-pub mod two_dof;
-#[cfg(test)]
-mod verification;
-pub mod wheelset;

@@ -8,10 +8,12 @@
 //! one `Analysis` per group and parallel complex solves ([`sweep`]) → the
 //! CSV table ([`table`]) with modes followed across steps ([`track`]) → the
 //! plots ([`plot`]). The threshold of one key ([`threshold`]) and the
-//! paper's studies share analyses by structure ([`analyses`]).
-pub mod analyses;
+//! paper's studies ([`paper`], against the data in [`published`]) share
+//! analyses by structure (`solver::analysis::cache`).
+pub mod paper;
 pub mod plan;
 pub mod plot;
+pub mod published;
 pub mod sweep;
 pub mod table;
 pub mod threshold;

@@ -6,25 +6,28 @@
 use std::collections::HashMap;
 
 use super::vary::{Role, Variable};
+use crate::solver::analysis::stability::SolveParameters;
 use crate::solver::scenario::{Scenario, ScenarioError};
-use crate::solver::stability::SolveParameters;
 
 /// Most combinations one sweep may hold.
 pub const MAX_COMBINATIONS: usize = 1_000_000;
 
+/// Why a sweep's grid was refused. The messages read after the argument
+/// they are about (`--vary`, or `--shard` for [`PlanError::BadShard`]),
+/// which the command line puts in front.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
-    #[error("--vary: unknown key `{key}`; valid keys: {valid}")]
+    #[error("names an unknown key `{key}`; valid keys: {valid}")]
     UnknownKey { key: String, valid: String },
-    #[error("--vary {key}={value}: {cause}")]
+    #[error("{key}={value}: {cause}")]
     BadValue { key: String, value: f64, cause: String },
-    #[error("{0}")]
+    #[error(transparent)]
     Scenario(ScenarioError),
-    #[error("--vary: no key to vary")]
+    #[error("has no key to vary")]
     Empty,
-    #[error("--vary: more than {MAX_COMBINATIONS} combinations")]
+    #[error("gives more than {MAX_COMBINATIONS} combinations")]
     TooMany,
-    #[error("--shard expects K/N with 1 <= K <= N, got `{0}`")]
+    #[error("expects K/N with 1 <= K <= N, got `{0}`")]
     BadShard(String),
 }
 
@@ -39,7 +42,8 @@ impl Shard {
     pub fn parse(text: &str) -> Result<Shard, PlanError> {
         let bad = || PlanError::BadShard(text.to_string());
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let (index, count): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (index, count): (usize, usize) =
+            (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if index == 0 || index > count {
             return Err(bad());
         }
@@ -124,7 +128,8 @@ impl Plan {
                 })?;
             }
         }
-        let structural: Vec<usize> = (0..variables.len()).filter(|&v| variables[v].role() == Role::Structural).collect();
+        let structural: Vec<usize> =
+            (0..variables.len()).filter(|&v| variables[v].role() == Role::Structural).collect();
         let values_of = |index: usize| -> Vec<f64> {
             let mut rest = index;
             let mut values = vec![0.0; variables.len()];
@@ -175,7 +180,12 @@ impl Plan {
 
 /// The scenario of `text` (`origin` names it in errors) with the `--set`
 /// overrides, then each (key, value) pair set.
-pub fn scenario_with(text: &str, origin: &str, overrides: &[String], values: &[(&str, f64)]) -> Result<Scenario, PlanError> {
+pub fn scenario_with(
+    text: &str,
+    origin: &str,
+    overrides: &[String],
+    values: &[(&str, f64)],
+) -> Result<Scenario, PlanError> {
     let mut all = overrides.to_vec();
     all.extend(values.iter().map(|&(key, x)| override_text(key, x)));
     Scenario::from_toml_str(text, origin, &all).map_err(|e| match e {
@@ -196,7 +206,7 @@ mod tests {
     use super::*;
     use crate::study::vary::parse_all;
 
-    const CURVED: &str = include_str!("../../assets/curved-r300.toml");
+    const CURVED: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml"));
 
     fn plan(vary: &[&str], shard: Option<Shard>) -> Result<Plan, PlanError> {
         let vars = parse_all(&vary.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
@@ -214,7 +224,10 @@ mod tests {
         assert_eq!(p.groups[1].members, (6..12).collect::<Vec<_>>());
         assert_eq!(p.groups[1].scenario.sleeper.k_v, 40e6);
         let c = &p.combinations[3];
-        assert_eq!((c.parameters.mu, c.parameters.damping[1]), (0.3, 1000.0));
+        assert_eq!(
+            (c.parameters.mu, c.parameters.damping[crate::solver::model::assembly::DamperGroup::SleeperLateral]),
+            (0.3, 1000.0)
+        );
     }
 
     #[test]
@@ -233,13 +246,16 @@ mod tests {
     #[test]
     fn unknown_keys_and_bad_values_are_named() {
         let e = plan(&["sleeper.kv=1,2"], None).unwrap_err().to_string();
-        assert!(e.starts_with("--vary: unknown key `sleeper.kv`") && e.contains("sleeper.k_v") && !e.contains('\n'), "{e}");
+        assert!(
+            e.starts_with("names an unknown key `sleeper.kv`") && e.contains("sleeper.k_v") && !e.contains('\n'),
+            "{e}"
+        );
         let e = plan(&["sleeper.k_v=1e6,-1"], None).unwrap_err().to_string();
-        assert!(e.starts_with("--vary sleeper.k_v=-1:") && e.contains("must be positive") && !e.contains('\n'), "{e}");
+        assert!(e.starts_with("sleeper.k_v=-1:") && e.contains("must be positive") && !e.contains('\n'), "{e}");
         let e = plan(&["mesh.wheel_circumferential_divisions=8,9.5"], None).unwrap_err().to_string();
         assert!(e.contains("mesh.wheel_circumferential_divisions=9.5"), "{e}");
         for bad in ["0/2", "3/2", "1", "a/b", "1/0"] {
-            assert!(Shard::parse(bad).unwrap_err().to_string().contains("--shard expects K/N"), "{bad}");
+            assert!(Shard::parse(bad).unwrap_err().to_string().contains("expects K/N"), "{bad}");
         }
     }
 

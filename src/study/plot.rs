@@ -15,6 +15,7 @@ use plotters::style::FontStyle;
 
 use super::table::{Row, Table};
 use crate::output::write_atomic;
+use crate::solver::analysis::band::Band;
 
 const SIZE: (u32, u32) = (1440, 800);
 /// Width of the legend panel at the right of the plot, px.
@@ -30,7 +31,7 @@ pub const MAX_LINE_PLOTS: usize = 100;
 #[derive(Clone, Debug)]
 pub struct PlotLabels {
     pub scenario: String,
-    pub band: (f64, f64),
+    pub band: Band,
     pub zeta: f64,
 }
 
@@ -58,9 +59,11 @@ pub fn plot_all(dir: &Path, table: &Table, labels: &PlotLabels) -> Result<Vec<Pa
     let lines: Vec<Vec<&Row>> = lines.into_values().filter(several_steps).collect();
     let key = &table.keys[last];
     for (i, rows) in lines.iter().take(MAX_LINE_PLOTS).enumerate() {
-        let name = if lines.len() == 1 { format!("zeta-vs-{key}.png") } else { format!("zeta-vs-{key}-{:03}.png", i + 1) };
+        let name =
+            if lines.len() == 1 { format!("zeta-vs-{key}.png") } else { format!("zeta-vs-{key}-{:03}.png", i + 1) };
         let path = dir.join(name);
-        let fixed: Vec<String> = table.keys[..last].iter().zip(&rows[0].values).map(|(k, v)| format!("{k} = {}", number(*v))).collect();
+        let fixed: Vec<String> =
+            table.keys[..last].iter().zip(&rows[0].values).map(|(k, v)| format!("{k} = {}", number(*v))).collect();
         zeta_against_parameter(&path, key, rows, &fixed.join(", "), labels)?;
         written.push(path);
     }
@@ -150,7 +153,9 @@ fn draw_legend(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, entrie
             Mark::Cross => area.draw(&Cross::new((left + 14, y), 7, colour.stroke_width(3))),
             Mark::Vertical => area
                 .draw(&PathElement::new(vec![(left + 14, y - 10), (left + 14, y - 3)], colour.stroke_width(2)))
-                .and_then(|_| area.draw(&PathElement::new(vec![(left + 14, y + 3), (left + 14, y + 10)], colour.stroke_width(2)))),
+                .and_then(|_| {
+                    area.draw(&PathElement::new(vec![(left + 14, y + 3), (left + 14, y + 10)], colour.stroke_width(2)))
+                }),
             Mark::Dotted => (0..4).try_for_each(|k| {
                 let x = left + 7 * k;
                 area.draw(&PathElement::new(vec![(x, y), (x + 4, y)], colour.stroke_width(2)))
@@ -168,11 +173,13 @@ fn encode(path: &Path, draw: impl FnOnce(&mut [u8]) -> Result<(), String>) -> Re
     let mut pixels = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(&mut pixels).map_err(error)?;
     let mut png = Vec::new();
-    PngEncoder::new(&mut png).write_image(&pixels, SIZE.0, SIZE.1, ExtendedColorType::Rgb8).map_err(|e| error(e.to_string()))?;
+    PngEncoder::new(&mut png)
+        .write_image(&pixels, SIZE.0, SIZE.1, ExtendedColorType::Rgb8)
+        .map_err(|e| error(e.to_string()))?;
     write_atomic(path, |w| std::io::Write::write_all(w, &png)).map_err(|e| error(e.cause))
 }
 
-/// One parameter set of a distribution plot: its label and the (f [Hz], ζ)
+/// One parameter set of a distribution plot: its label and the (f in Hz, ζ)
 /// of its modes in the band.
 #[derive(Clone, Debug)]
 pub struct ModeSet {
@@ -217,7 +224,7 @@ pub fn distribution(path: &Path, plot: &Distribution, labels: &PlotLabels) -> Re
         .collect();
     let zetas: Vec<f64> = plot.sets.iter().flat_map(|s| s.modes.iter().map(|m| m.1)).chain(published_zetas).collect();
     let (y0, y1) = zeta_range(zetas.iter(), labels.zeta);
-    let (x0, x1) = labels.band;
+    let (x0, x1) = (labels.band.low(), labels.band.high());
     encode(path, |pixels| {
         let fault = |e: &dyn std::fmt::Display| e.to_string();
         let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
@@ -303,7 +310,13 @@ fn zeta_against_frequency(path: &Path, table: &Table, labels: &PlotLabels) -> Re
     distribution(path, &plot, labels)
 }
 
-fn zeta_against_parameter(path: &Path, key: &str, rows: &[&Row], fixed: &str, labels: &PlotLabels) -> Result<(), PlotError> {
+fn zeta_against_parameter(
+    path: &Path,
+    key: &str,
+    rows: &[&Row],
+    fixed: &str,
+    labels: &PlotLabels,
+) -> Result<(), PlotError> {
     let last = rows[0].values.len() - 1;
     let x = |r: &Row| r.values[last];
     let (x0, x1) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(x(r)), hi.max(x(r))));
@@ -316,7 +329,9 @@ fn zeta_against_parameter(path: &Path, key: &str, rows: &[&Row], fixed: &str, la
         branches.entry(r.mode_id.unwrap_or(usize::MAX)).or_default().push(r);
     }
     let deepest = |b: &[&Row]| -> (f64, f64) {
-        b.iter().map(|r| (r.eigenvalue.damping_ratio, r.eigenvalue.frequency_hz)).fold((f64::INFINITY, f64::NAN), |m, p| if p.0 < m.0 { p } else { m })
+        b.iter()
+            .map(|r| (r.eigenvalue.damping_ratio, r.eigenvalue.frequency_hz))
+            .fold((f64::INFINITY, f64::NAN), |m, p| if p.0 < m.0 { p } else { m })
     };
     let mut ranked: Vec<Vec<&Row>> = branches.into_values().collect();
     ranked.sort_by(|a, b| deepest(a).0.total_cmp(&deepest(b).0));
@@ -334,7 +349,7 @@ fn zeta_against_parameter(path: &Path, key: &str, rows: &[&Row], fixed: &str, la
         chart
             .configure_mesh()
             .x_desc(axis_label(key))
-            .y_desc(format!("effective damping ratio ζ [–], modes in {}–{} Hz", labels.band.0, labels.band.1))
+            .y_desc(format!("effective damping ratio ζ [–], modes in {}–{} Hz", labels.band.low(), labels.band.high()))
             .label_style((FONT, 17))
             .axis_desc_style((FONT, 20))
             .draw()
@@ -360,7 +375,11 @@ fn zeta_against_parameter(path: &Path, key: &str, rows: &[&Row], fixed: &str, la
     })
 }
 
-type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 fn axes<'a, 'b>(
     area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,

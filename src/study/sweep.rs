@@ -5,6 +5,8 @@
 //! the same normal modes, by frequency across steps with different ones
 //! (their modal vectors are in different bases).
 
+use crate::solver::analysis::band::Band;
+use crate::solver::model::EnergyShares;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -16,15 +18,14 @@ use rayon::prelude::*;
 use super::plan::{Combination, Plan};
 use super::table::{Row, RowStream, Table};
 use super::track::{frequency_similarity, track_line, LINK_THRESHOLD};
+use crate::solver::analysis::stability::{mac, ComplexEigenvalue};
 use crate::solver::analysis::{Analysis, Shapes};
-use crate::solver::stability::{mac, ComplexEigenvalue};
-use crate::solver::timings::Timings;
 
 /// What every solve of the sweep shares.
 #[derive(Clone, Copy, Debug)]
 pub struct SweepOptions {
-    /// Frequency band of the reported modes, Hz.
-    pub band: (f64, f64),
+    /// Frequency band of the reported modes.
+    pub band: Band,
     /// A mode is unstable when its ζ is below this.
     pub zeta: f64,
 }
@@ -52,7 +53,7 @@ pub struct SolvedSet {
     /// The modes in the band, by ascending frequency.
     pub eigenvalues: Vec<ComplexEigenvalue>,
     /// Their kinetic energy shares [high rail, low rail, wheelset].
-    pub locations: Vec<[f64; 3]>,
+    pub locations: Vec<EnergyShares>,
 }
 
 /// Wall times of a sweep, for the per-step costs.
@@ -110,7 +111,7 @@ pub fn run(
         }
         progress.analysis(g, plan.groups.len());
         let clock = Instant::now();
-        let analysis = Analysis::run(&group.scenario, &mut Timings::default());
+        let analysis = Analysis::run(&group.scenario);
         timings.analyses.push(clock.elapsed());
         let analysis = match analysis {
             Ok(a) => a,
@@ -173,8 +174,7 @@ fn solve(
     c: &Combination,
     options: SweepOptions,
 ) -> Result<(SolvedSet, Vec<Col<c64>>), String> {
-    let solution =
-        analysis.solve(&c.parameters, options.band, Shapes::None, &mut Timings::default()).map_err(|e| e.to_string())?;
+    let solution = analysis.solve(&c.parameters, options.band, Shapes::None).map_err(|e| e.to_string())?;
     let mut order: Vec<usize> = (0..solution.eigenvalues.len()).collect();
     order.sort_by(|&a, &b| solution.eigenvalues[a].frequency_hz.total_cmp(&solution.eigenvalues[b].frequency_hz));
     let set = SolvedSet {
@@ -208,7 +208,9 @@ impl Links<'_> {
     /// the same normal modes.
     fn neighbours(&self, m: usize) -> bool {
         let c = &self.plan.combinations;
-        m + 1 < c.len() && self.group_of[m] == self.group_of[m + 1] && line(self.plan, &c[m]) == line(self.plan, &c[m + 1])
+        m + 1 < c.len()
+            && self.group_of[m] == self.group_of[m + 1]
+            && line(self.plan, &c[m]) == line(self.plan, &c[m + 1])
     }
 
     fn add(&mut self, set: &SolvedSet, vectors: Vec<Col<c64>>) {
@@ -290,7 +292,8 @@ fn track(plan: &Plan, sets: &[SolvedSet], pairs: &HashMap<usize, HashMap<(usize,
     let mut start = 0;
     while start < sets.len() {
         let here = line(plan, &plan.combinations[sets[start].member]);
-        let end = (start..sets.len()).find(|&i| line(plan, &plan.combinations[sets[i].member]) != here).unwrap_or(sets.len());
+        let end =
+            (start..sets.len()).find(|&i| line(plan, &plan.combinations[sets[i].member]) != here).unwrap_or(sets.len());
         let members = &sets[start..end];
         let sizes: Vec<usize> = members.iter().map(|s| s.eigenvalues.len()).collect();
         let line_ids = track_line(&sizes, |s, a, b| {

@@ -23,6 +23,7 @@
 //! it). A sweep interrupted by one Ctrl-C finishes the solves in progress
 //! and writes the sorted, tracked table of what it finished.
 
+use crate::solver::model::EnergyShares;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::fs::File;
@@ -31,7 +32,7 @@ use std::path::Path;
 use std::sync::Mutex;
 
 use crate::output::{write_atomic, OutputError};
-use crate::solver::stability::ComplexEigenvalue;
+use crate::solver::analysis::stability::ComplexEigenvalue;
 
 /// The columns before the varied keys.
 pub const LEADING_COLUMNS: [&str; 1] = ["combination"];
@@ -63,7 +64,7 @@ pub struct Row {
     pub mode: usize,
     pub eigenvalue: ComplexEigenvalue,
     /// Kinetic energy shares [high rail, low rail, wheelset].
-    pub location: Option<[f64; 3]>,
+    pub location: Option<EnergyShares>,
     pub unstable: bool,
     pub mode_id: Option<usize>,
 }
@@ -98,7 +99,11 @@ pub fn keys_of_header(line: &str) -> Result<Vec<String>, String> {
         && names[names.len() - trail..] == TRAILING_COLUMNS
         && names[lead..names.len() - trail].iter().all(|k| k.contains('.'));
     if !ok {
-        return Err(format!("not a sweep table header (expected {}): `{}`", header(&["KEY...".into()]), line.trim_end()));
+        return Err(format!(
+            "not a sweep table header (expected {}): `{}`",
+            header(&["KEY...".into()]),
+            line.trim_end()
+        ));
     }
     Ok(names[lead..names.len() - trail].iter().map(|s| s.to_string()).collect())
 }
@@ -117,7 +122,7 @@ impl Row {
             self.mu, self.slope, self.mode, e.frequency_hz, e.damping_ratio, e.real, e.imag, e.wavelength
         );
         match self.location {
-            Some([h, l, w]) => {
+            Some(EnergyShares { high_rail: h, low_rail: l, wheelset: w }) => {
                 let _ = write!(s, ",{h:?},{l:?},{w:?}");
             }
             None => s.push_str(",,,"),
@@ -143,13 +148,17 @@ impl Row {
                 None => "a varied key",
             }
         };
-        let real = |i: usize| fields[i].parse::<f64>().map_err(|_| format!("`{}` in {} is not a number", fields[i], column(i)));
-        let whole = |i: usize| fields[i].parse::<usize>().map_err(|_| format!("`{}` in {} is not an index", fields[i], column(i)));
+        let real = |i: usize| {
+            fields[i].parse::<f64>().map_err(|_| format!("`{}` in {} is not a number", fields[i], column(i)))
+        };
+        let whole = |i: usize| {
+            fields[i].parse::<usize>().map_err(|_| format!("`{}` in {} is not an index", fields[i], column(i)))
+        };
         let t = 1 + keys;
         let location = if fields[t + 8].is_empty() && fields[t + 9].is_empty() && fields[t + 10].is_empty() {
             None
         } else {
-            Some([real(t + 8)?, real(t + 9)?, real(t + 10)?])
+            Some(EnergyShares { high_rail: real(t + 8)?, low_rail: real(t + 9)?, wheelset: real(t + 10)? })
         };
         Ok(Row {
             combination: fields[0].parse().map_err(|_| format!("`{}` in combination is not an index", fields[0]))?,
@@ -165,7 +174,9 @@ impl Row {
                 wavelength: real(t + 7)?,
             },
             location,
-            unstable: fields[t + 11].parse().map_err(|_| format!("`{}` in unstable is not true/false", fields[t + 11]))?,
+            unstable: fields[t + 11]
+                .parse()
+                .map_err(|_| format!("`{}` in unstable is not true/false", fields[t + 11]))?,
             mode_id: if fields[t + 12].is_empty() { None } else { Some(whole(t + 12)?) },
         })
     }
@@ -188,7 +199,9 @@ impl Table {
         let keys = keys_of_header(first).map_err(|cause| TableError::Parse { path: name.clone(), line: 1, cause })?;
         let rows = lines
             .enumerate()
-            .map(|(i, l)| Row::parse(l, keys.len()).map_err(|cause| TableError::Parse { path: name.clone(), line: i + 2, cause }))
+            .map(|(i, l)| {
+                Row::parse(l, keys.len()).map_err(|cause| TableError::Parse { path: name.clone(), line: i + 2, cause })
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Table { keys, rows })
     }
@@ -288,7 +301,7 @@ mod tests {
                 damping_ratio: -1e-6,
                 wavelength: 0.04071234,
             },
-            location: Some([0.1, 0.2, 0.7000000000000001]),
+            location: Some(EnergyShares { high_rail: 0.1, low_rail: 0.2, wheelset: 0.7000000000000001 }),
             unstable: true,
             mode_id: Some(3),
         }

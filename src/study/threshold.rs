@@ -1,15 +1,17 @@
 //! The threshold of any scenario key that `sweep --vary` takes: bisection
-//! (`solver::threshold::bisect`) where each step sets the key in the
+//! (`solver::analysis::threshold::bisect`) where each step sets the key in the
 //! scenario and solves. Solve keys (μ, the friction–velocity law, dampers)
 //! reuse one Analysis; structural keys (stiffnesses, angles, mesh, …) need a
 //! new model and new normal modes per step.
 
-use super::analyses::Analyses;
 use super::plan::{scenario_with, PlanError};
-use super::vary::{canonical_key, role, Role};
+use super::vary::canonical_key;
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::stability::SolveParameters;
+use crate::solver::analysis::threshold::{bisect, Threshold, ThresholdError};
+use crate::solver::scenario::keys::{role, Role};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::SolveParameters;
-use crate::solver::threshold::{bisect, Threshold, ThresholdError};
 
 /// One threshold search: the scenario, the key and what counts as unstable.
 #[derive(Clone, Debug)]
@@ -20,8 +22,8 @@ pub struct Search<'a> {
     pub overrides: &'a [String],
     /// The dotted scenario key (`mu` is `friction.mu`).
     pub key: String,
-    /// Frequency band of the modes that count, Hz.
-    pub band: (f64, f64),
+    /// Frequency band of the modes that count.
+    pub band: Band,
     /// Unstable when a mode's ζ is below this.
     pub zeta: f64,
 }
@@ -30,24 +32,26 @@ pub struct Search<'a> {
 #[derive(Clone, Debug)]
 pub struct Found {
     pub threshold: Threshold,
-    /// Normal-mode analyses the search ran (0 when the given `Analyses`
+    /// Normal-mode analyses the search ran (0 when the given cache
     /// already held the scenario's).
     pub normal_mode_solves: usize,
 }
 
+/// Why a threshold search failed; the messages read after the searched key
+/// (the command line puts `--param` in front).
 #[derive(Debug, thiserror::Error)]
 pub enum SearchError {
-    #[error("--param: unknown key `{key}`; valid keys: {valid}")]
+    #[error("names an unknown key `{key}`; valid keys: {valid}")]
     UnknownKey { key: String, valid: String },
-    #[error("--param {key}={value}: {cause}")]
+    #[error("{key}={value}: {cause}")]
     Evaluation { key: String, value: f64, cause: String },
-    #[error("--param {key}: {cause}")]
+    #[error("{key}: {cause}")]
     NoCrossing { key: String, cause: String },
 }
 
 impl<'a> Search<'a> {
     /// A search for `key` as typed (`mu` or a dotted scenario key).
-    pub fn new(text: &'a str, origin: &'a str, overrides: &'a [String], key: &str, band: (f64, f64), zeta: f64) -> Self {
+    pub fn new(text: &'a str, origin: &'a str, overrides: &'a [String], key: &str, band: Band, zeta: f64) -> Self {
         Search { text, origin, overrides, key: canonical_key(key).to_string(), band, zeta }
     }
 
@@ -72,7 +76,12 @@ impl<'a> Search<'a> {
     /// stable one) to a bracket at most `tolerance` wide. Both ends are
     /// checked as scenarios before any solve. Analyses come from and stay
     /// in `analyses`.
-    pub fn find(&self, interval: (f64, f64), tolerance: f64, analyses: &mut Analyses) -> Result<Found, SearchError> {
+    pub fn find(
+        &self,
+        interval: (f64, f64),
+        tolerance: f64,
+        analyses: &mut AnalysisCache,
+    ) -> Result<Found, SearchError> {
         for x in [interval.0, interval.1] {
             self.scenario(x)?;
         }

@@ -1,39 +1,32 @@
 //! `--vary KEY=SPEC`: one varied scenario key and its values, where SPEC is
 //! a range `a:b:step` (a, a + step, … up to b inclusive) or a comma list.
 
+use crate::solver::scenario::keys::role;
+pub use crate::solver::scenario::keys::Role;
+
 /// Most values one `--vary` may produce (a typo such as a step of 1e-9
 /// should fail at once, not allocate for minutes).
 pub const MAX_VALUES: usize = 100_000;
 
-/// Why a `--vary` argument was refused; each message is one line naming
-/// the argument and the fault.
+/// Why a varied key and its values were refused; each message is one line
+/// naming the key and the fault, phrased to follow the argument it came from
+/// (the command line puts `--vary` in front).
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum VaryError {
-    #[error("--vary expects KEY=SPEC with SPEC a:b:step or a comma list, got `{0}`")]
+    #[error("expects KEY=SPEC with SPEC a:b:step or a comma list, got `{0}`")]
     Syntax(String),
-    #[error("--vary {key}: `{text}` is not a number")]
+    #[error("{key}: `{text}` is not a number")]
     NotANumber { key: String, text: String },
-    #[error("--vary {key}: `{spec}` is not a range a:b:step (three numbers separated by `:`)")]
+    #[error("{key}: `{spec}` is not a range a:b:step (three numbers separated by `:`)")]
     BadRange { key: String, spec: String },
-    #[error("--vary {key}: the step must be positive, got {step}")]
+    #[error("{key}: the step must be positive, got {step}")]
     BadStep { key: String, step: f64 },
-    #[error("--vary {key}: the range end {end} is below its start {start}")]
+    #[error("{key}: the range end {end} is below its start {start}")]
     Reversed { key: String, start: f64, end: f64 },
-    #[error("--vary {key}: more than {MAX_VALUES} values")]
+    #[error("{key}: more than {MAX_VALUES} values")]
     TooMany { key: String },
-    #[error("--vary {0} is given twice")]
+    #[error("{0} is given twice")]
     Duplicate(String),
-}
-
-/// How a key reaches the solver, which decides what a new value costs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Role {
-    /// Friction (μ, the friction–velocity law) or a damper: enters only the
-    /// complex step's `SolveParameters`, so the normal modes are reused.
-    Solve,
-    /// Anything else (stiffness, geometry, mesh, speed, …): a new model and
-    /// new normal modes per value.
-    Structural,
 }
 
 /// One varied scenario key and its values, in the order given.
@@ -107,21 +100,6 @@ pub fn parse_all(texts: &[String]) -> Result<Vec<Variable>, VaryError> {
     Ok(out)
 }
 
-/// The role of a dotted scenario key: the keys that only
-/// `SolveParameters::from_scenario` reads (the friction law and the five
-/// damper groups of `Scenario::damping_coefficients`) are solve keys.
-pub fn role(key: &str) -> Role {
-    let damper = matches!(
-        key,
-        "sleeper.c_v" | "sleeper.c_l" | "suspension.c_vertical" | "suspension.c_lateral" | "suspension.c_longitudinal"
-    );
-    if damper || key.starts_with("friction.") {
-        Role::Solve
-    } else {
-        Role::Structural
-    }
-}
-
 /// a, a + step, … while ≤ b (with a tolerance of 1e-9 steps, so that
 /// `0:0.8:0.01` ends at 0.8), each rounded to 12 significant digits so that
 /// 3 × 0.1 is written 0.3 in the table and in the scenario override.
@@ -185,7 +163,7 @@ mod tests {
             let e = Variable::parse(text).unwrap_err().to_string();
             assert!(e.contains(needle) && !e.contains('\n'), "{text}: {e}");
             if text.starts_with("mu=") && !needle.contains("KEY=SPEC") {
-                assert!(e.starts_with("--vary mu"), "{text}: {e}");
+                assert!(e.starts_with("mu: "), "{text}: {e}");
             }
         }
         let e = parse_all(&["mu=0,1".into(), "friction.mu=0.2".into()]).unwrap_err();

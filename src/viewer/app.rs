@@ -11,11 +11,15 @@ use eframe::{egui, egui_wgpu};
 use egui_plot::{HLine, Legend, Plot, PlotPoints, Points, VLine};
 
 use crate::render::{ColourBy, ViewPreset};
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
+use crate::solver::model::EnergyShares;
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
 
-use super::live::{LiveSolution, ShapeBackend, ShapeRequest, SolveBackend, SolveRequest, SweepBackend, SweepPoint, SweepRequest};
 use super::file_dialog::{FileDialogs, Pick};
+use super::live::{
+    LiveSolution, ShapeBackend, ShapeRequest, SolveBackend, SolveRequest, SweepBackend, SweepPoint, SweepRequest,
+};
 use super::solver_thread::{LatestReply, SolverThread};
 use super::view3d::{Display, ModeView, GROWTH_CYCLES};
 
@@ -81,7 +85,7 @@ pub struct ViewerApp {
     shape_error: Option<String>,
     sweep: Option<Vec<SweepPoint>>,
     /// What the sweep was asked for: structure, parameters but μ, band.
-    sweep_key: Option<(usize, SolveParameters, (f64, f64))>,
+    sweep_key: Option<(usize, SolveParameters, Band)>,
     /// Index into the solution's eigenvalues (most unstable first).
     selected: Option<usize>,
     sort: SortKey,
@@ -193,7 +197,9 @@ impl ViewerApp {
         !self.asked.is_empty()
             || self.solves.progress().running.is_some()
             || self.shapes.progress().running.is_some()
-            || self.shape_key.is_some_and(|(_, e)| self.shape.as_ref().is_none_or(|m| m.eigenvalue != e) && self.shape_error.is_none())
+            || self.shape_key.is_some_and(|(_, e)| {
+                self.shape.as_ref().is_none_or(|m| m.eigenvalue != e) && self.shape_error.is_none()
+            })
     }
 
     /// Asks for a solve of the edited scenario.
@@ -268,7 +274,8 @@ impl ViewerApp {
             None => (!eigenvalues.is_empty()).then_some(0),
         };
         // The sweep varies μ: a new μ alone keeps it, anything else redoes it.
-        let key = (Arc::as_ptr(&sol.structure) as usize, SolveParameters { mu: 0.0, ..sol.parameters }, sol.solution.band);
+        let key =
+            (Arc::as_ptr(&sol.structure) as usize, SolveParameters { mu: 0.0, ..sol.parameters }, sol.solution.band);
         if self.sweep_key != Some(key) {
             self.sweep_key = Some(key);
             self.sweep = None;
@@ -428,13 +435,21 @@ impl ViewerApp {
             ui.separator();
             ui.toggle_value(&mut self.presentation, "Presentation (F11)");
             ui.toggle_value(&mut self.teaching, "Teaching: 2-DOF model");
-            if ui.button("Teaching preset").on_hover_text("presentation mode, the 2-DOF model below the full one").clicked() {
+            if ui
+                .button("Teaching preset")
+                .on_hover_text("presentation mode, the 2-DOF model below the full one")
+                .clicked()
+            {
                 self.teaching_preset();
             }
             ui.separator();
             ui.label("Export to");
             ui.add(egui::TextEdit::singleline(&mut self.export_dir).desired_width(120.0));
-            if ui.add_enabled(!self.dialogs.is_open(), egui::Button::new("…")).on_hover_text("choose the folder").clicked() {
+            if ui
+                .add_enabled(!self.dialogs.is_open(), egui::Button::new("…"))
+                .on_hover_text("choose the folder")
+                .clicked()
+            {
                 self.dialogs.open(Pick::ExportFolder, Path::new("."), wake(ui.ctx()));
             }
             if ui.button("PNG view").clicked() {
@@ -469,7 +484,8 @@ impl ViewerApp {
             Some((Pick::Scenario, Some(path))) => self.open(&path.display().to_string()),
             Some((Pick::ExportFolder, Some(path))) => self.export_dir = path.display().to_string(),
             Some((_, None)) => {
-                self.note = Some("no file chosen (the dialog needs xdg-desktop-portal or zenity; a path can be typed)".into())
+                self.note =
+                    Some("no file chosen (the dialog needs xdg-desktop-portal or zenity; a path can be typed)".into())
             }
             None => {}
         }
@@ -539,8 +555,10 @@ impl ViewerApp {
         egui::Grid::new("parameters").num_columns(2).show(ui, |ui| {
             let velocity = s.friction.velocity.enabled;
             let label = ui.label("friction μ");
-            resolve |=
-                ui.add_enabled(!velocity, egui::Slider::new(&mut s.friction.mu, 0.0..=1.0)).labelled_by(label.id).changed();
+            resolve |= ui
+                .add_enabled(!velocity, egui::Slider::new(&mut s.friction.mu, 0.0..=1.0))
+                .labelled_by(label.id)
+                .changed();
             ui.end_row();
             ui.label("friction–velocity law");
             resolve |= ui.checkbox(&mut s.friction.velocity.enabled, "on").changed();
@@ -561,12 +579,13 @@ impl ViewerApp {
                 ui.end_row();
             }
             // Stiffness and cutoff changes redo the normal modes: solved when the drag ends.
-            let mut structural = |ui: &mut egui::Ui, label: &str, value: &mut f64, range: std::ops::RangeInclusive<f64>, log: bool| {
-                ui.label(label);
-                let r = ui.add(egui::Slider::new(value, range).logarithmic(log));
-                rebuild |= (r.changed() && !r.dragged()) || r.drag_stopped();
-                ui.end_row();
-            };
+            let mut structural =
+                |ui: &mut egui::Ui, label: &str, value: &mut f64, range: std::ops::RangeInclusive<f64>, log: bool| {
+                    ui.label(label);
+                    let r = ui.add(egui::Slider::new(value, range).logarithmic(log));
+                    rebuild |= (r.changed() && !r.dragged()) || r.drag_stopped();
+                    ui.end_row();
+                };
             structural(ui, "sleeper k_V [N/m]", &mut s.sleeper.k_v, 1e6..=1e9, true);
             structural(ui, "sleeper k_L [N/m]", &mut s.sleeper.k_l, 1e6..=1e9, true);
             ui.label("sleeper C_V [N s/m]");
@@ -602,7 +621,8 @@ impl ViewerApp {
         });
         ui.horizontal(|ui| {
             ui.checkbox(&mut d.sleepers, "sleepers");
-            ui.checkbox(&mut d.springs, "springs").on_hover_text("the sleeper supports' springs, stretched by the mode");
+            ui.checkbox(&mut d.springs, "springs")
+                .on_hover_text("the sleeper supports' springs, stretched by the mode");
         });
         ui.add(egui::Slider::new(&mut d.speed, 0.05..=3.0).logarithmic(true).text("cycles/s"));
         ui.add(egui::Slider::new(&mut d.amplitude, 0.05..=20.0).logarithmic(true).text("amplitude ×"));
@@ -646,7 +666,8 @@ impl ViewerApp {
         egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
             egui::Grid::new("modes").striped(true).num_columns(6).show(ui, |ui| {
                 for h in ["#", "f [Hz]", "ζ", "λ [mm]", "H / L / W %", ""] {
-                    ui.strong(h).on_hover_text("H / L / W: share of kinetic energy in the high rail, low rail, wheelset");
+                    ui.strong(h)
+                        .on_hover_text("H / L / W: share of kinetic energy in the high rail, low rail, wheelset");
                 }
                 ui.end_row();
                 for &i in &rows {
@@ -654,7 +675,11 @@ impl ViewerApp {
                     let unstable = e.damping_ratio < zeta;
                     let text = |s: String| {
                         let t = egui::RichText::new(s).monospace();
-                        if unstable { t.color(egui::Color32::from_rgb(200, 40, 30)) } else { t }
+                        if unstable {
+                            t.color(egui::Color32::from_rgb(200, 40, 30))
+                        } else {
+                            t
+                        }
                     };
                     let chosen = self.selected == Some(i);
                     if ui.selectable_label(chosen, text(format!("{}", i + 1))).clicked() {
@@ -663,7 +688,12 @@ impl ViewerApp {
                     ui.label(text(format!("{:9.3}", e.frequency_hz)));
                     ui.label(text(format!("{:+.5}", e.damping_ratio)));
                     ui.label(text(format!("{:7.2}", e.wavelength * 1e3)));
-                    let [h, l, w] = locations.get(i).copied().unwrap_or([f64::NAN; 3]);
+                    let s = locations.get(i).copied().unwrap_or(EnergyShares {
+                        high_rail: f64::NAN,
+                        low_rail: f64::NAN,
+                        wheelset: f64::NAN,
+                    });
+                    let [h, l, w] = s.to_array();
                     ui.label(text(format!("{:3.0} {:3.0} {:3.0}", 100.0 * h, 100.0 * l, 100.0 * w)));
                     ui.label(if unstable { "unstable" } else { "" });
                     ui.end_row();
@@ -699,7 +729,12 @@ impl ViewerApp {
         let mut pick = None;
         let height = ui.available_height().max(160.0);
         ui.columns(2, |cols| {
-            cols[0].label(format!("Stability map: ζ against f, {} modes in {:.0}–{:.0} Hz", eigenvalues.len(), band.0, band.1));
+            cols[0].label(format!(
+                "Stability map: ζ against f, {} modes in {:.0}–{:.0} Hz",
+                eigenvalues.len(),
+                band.low(),
+                band.high()
+            ));
             let points: Vec<[f64; 2]> = eigenvalues.iter().map(|e| [e.frequency_hz, e.damping_ratio]).collect();
             let response = Plot::new("stability map")
                 .height(height - 24.0)
@@ -710,7 +745,9 @@ impl ViewerApp {
                     let (unstable, stable): (Vec<[f64; 2]>, Vec<[f64; 2]>) = points.iter().partition(|q| q[1] < zeta);
                     p.points(Points::new("stable", PlotPoints::from(stable)).radius(2.5).color(egui::Color32::GRAY));
                     p.points(
-                        Points::new("unstable", PlotPoints::from(unstable)).radius(3.5).color(egui::Color32::from_rgb(220, 50, 40)),
+                        Points::new("unstable", PlotPoints::from(unstable))
+                            .radius(3.5)
+                            .color(egui::Color32::from_rgb(220, 50, 40)),
                     );
                     if let Some(e) = selected.and_then(|i| eigenvalues.get(i)) {
                         p.points(
@@ -723,12 +760,15 @@ impl ViewerApp {
                     p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
                     let clicked = p.response().clicked();
                     let pointer = p.response().interact_pointer_pos().or(p.response().hover_pos());
-                    (clicked, pointer.map(|pos| {
-                        points
-                            .iter()
-                            .map(|q| p.screen_from_plot(egui_plot::PlotPoint::new(q[0], q[1])).distance(pos))
-                            .collect::<Vec<f32>>()
-                    }))
+                    (
+                        clicked,
+                        pointer.map(|pos| {
+                            points
+                                .iter()
+                                .map(|q| p.screen_from_plot(egui_plot::PlotPoint::new(q[0], q[1])).distance(pos))
+                                .collect::<Vec<f32>>()
+                        }),
+                    )
                 });
             if let (true, Some(distances)) = response.inner {
                 pick = distances
@@ -744,8 +784,10 @@ impl ViewerApp {
                 }
                 Some(points) => {
                     cols[1].label("μ sweep: ζ of every mode in the band against μ");
-                    let series: Vec<[f64; 2]> =
-                        points.iter().flat_map(|p| p.eigenvalues.iter().map(move |e| [p.mu, e.damping_ratio])).collect();
+                    let series: Vec<[f64; 2]> = points
+                        .iter()
+                        .flat_map(|p| p.eigenvalues.iter().map(move |e| [p.mu, e.damping_ratio]))
+                        .collect();
                     Plot::new("mu sweep")
                         .height(height - 24.0)
                         .x_axis_label("μ")
@@ -753,7 +795,9 @@ impl ViewerApp {
                         .legend(Legend::default())
                         .show(&mut cols[1], |p| {
                             p.points(Points::new("modes", PlotPoints::from(series)).radius(1.5));
-                            p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
+                            p.hline(
+                                HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)),
+                            );
                             p.vline(VLine::new(format!("μ = {mu:.3}"), mu).color(egui::Color32::from_rgb(230, 120, 0)));
                         });
                 }
@@ -793,7 +837,7 @@ impl ViewerApp {
                 ));
             }
             if let Some(mode) = &self.shape {
-                let [h, l, w] = mode.location;
+                let [h, l, w] = mode.location.to_array();
                 ui.separator();
                 ui.label(format!(
                     "shown: {:.2} Hz, ζ {:+.5}, λ {:.1} mm; energy high rail {:.0} %, low rail {:.0} %, wheelset {:.0} %",
@@ -914,7 +958,11 @@ impl ViewerApp {
         }
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         if !self.presentation {
-            egui::Panel::bottom("plots").resizable(true).default_size(260.0).min_size(160.0).show(ui, |ui| self.plots(ui));
+            egui::Panel::bottom("plots")
+                .resizable(true)
+                .default_size(260.0)
+                .min_size(160.0)
+                .show(ui, |ui| self.plots(ui));
             egui::Panel::left("parameters").resizable(true).default_size(300.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.parameters(ui));
             });

@@ -29,17 +29,15 @@ impl FileDialogs {
         }
         let (tx, rx) = channel();
         let start = start.to_path_buf();
-        let spawned = std::thread::Builder::new()
-            .name("railmodes file dialog".into())
-            .spawn(move || {
-                let dialog = rfd::FileDialog::new().set_directory(&start);
-                let answer = match pick {
-                    Pick::Scenario => dialog.add_filter("scenario (TOML)", &["toml"]).pick_file(),
-                    Pick::ExportFolder => dialog.pick_folder(),
-                };
-                let _ = tx.send(answer);
-                wake();
-            });
+        let spawned = std::thread::Builder::new().name("railmodes file dialog".into()).spawn(move || {
+            let dialog = rfd::FileDialog::new().set_directory(&start);
+            let answer = match pick {
+                Pick::Scenario => dialog.add_filter("scenario (TOML)", &["toml"]).pick_file(),
+                Pick::ExportFolder => dialog.pick_folder(),
+            };
+            let _ = tx.send(answer);
+            wake();
+        });
         if spawned.is_ok() {
             self.pending = Some((pick, rx));
         }

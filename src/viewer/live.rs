@@ -4,22 +4,24 @@
 
 use std::sync::Arc;
 
-use crate::render::mesh::SceneGeometry;
+use crate::render::surface::SceneGeometry;
+use crate::solver::analysis::band::Band;
+use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
+use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
 use crate::solver::scenario::Scenario;
-use crate::solver::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
-use crate::solver::timings::Timings;
 
 use super::solver_thread::{Backend, Busy, Job};
 
 /// A scenario's analysis (normal modes and modal friction) with its drawable
 /// geometry: everything a friction or damping change keeps.
 pub struct Structure {
-    pub analysis: Analysis,
+    pub analysis: Arc<Analysis>,
     pub geometry: SceneGeometry,
 }
 
-/// Solve the edited scenario in `band` (Hz).
+/// Solve the edited scenario in `band` (Hz, as edited: checked by the solve).
 #[derive(Clone, Debug)]
 pub struct SolveRequest {
     pub scenario: Scenario,
@@ -35,28 +37,17 @@ pub struct LiveSolution {
     pub rebuilt: bool,
 }
 
-/// The solve job: keeps the last structure and rebuilds it only when a
-/// value other than friction or damping changed.
-#[derive(Default)]
+/// The solve job: the library's analysis cache (one structure kept), and
+/// the drawable geometry of the structure it holds.
 pub struct SolveBackend {
-    current: Option<(Scenario, Arc<Structure>)>,
+    cache: AnalysisCache,
+    current: Option<Arc<Structure>>,
 }
 
-/// The scenario without the values a re-solve may change: two scenarios
-/// with the same structure share their normal modes.
-fn structure_key(scenario: &Scenario) -> Scenario {
-    let mut s = scenario.clone();
-    s.friction.mu = 0.0;
-    s.friction.velocity.enabled = false;
-    s.friction.velocity.mu_static = 0.0;
-    s.friction.velocity.mu_kinetic = 0.0;
-    s.friction.velocity.decay = 0.0;
-    s.sleeper.c_v = 0.0;
-    s.sleeper.c_l = 0.0;
-    s.suspension.c_vertical = 0.0;
-    s.suspension.c_lateral = 0.0;
-    s.suspension.c_longitudinal = 0.0;
-    s
+impl Default for SolveBackend {
+    fn default() -> Self {
+        SolveBackend { cache: AnalysisCache::new(1), current: None }
+    }
 }
 
 impl Backend for SolveBackend {
@@ -67,34 +58,32 @@ impl Backend for SolveBackend {
         let scenario = &request.scenario;
         scenario.validate().map_err(|e| e.to_string())?;
         let (lo, hi) = request.band;
-        if !(lo >= 0.0 && lo < hi && hi <= scenario.analysis.cutoff_hz) {
-            return Err(format!(
-                "band {lo}:{hi} Hz must have 0 <= min < max <= the mode cutoff {} Hz",
-                scenario.analysis.cutoff_hz
-            ));
+        let band = Band::new(lo, hi)
+            .and_then(|b| b.within_cutoff(scenario.analysis.cutoff_hz))
+            .map_err(|e| format!("band {e}"))?;
+        if !self.cache.holds(scenario) {
+            // Drop the old model first: two full models need twice the memory.
+            self.current = None;
         }
-        let key = structure_key(scenario);
-        let reuse = self.current.as_ref().filter(|(k, _)| *k == key).map(|(_, s)| Arc::clone(s));
-        let rebuilt = reuse.is_none();
-        let structure = match reuse {
-            Some(s) => s,
-            None => {
-                // Drop the old model first: two full models need twice the memory.
-                self.current = None;
-                let mut timings = Timings::observed(job.stage_reporter());
-                let analysis = Analysis::run(scenario, &mut timings).map_err(|e| e.to_string())?;
-                let geometry = SceneGeometry::new(&analysis.model);
-                let s = Arc::new(Structure { analysis, geometry });
-                self.current = Some((key, Arc::clone(&s)));
+        let mut timings = Timings::observed(job.stage_reporter());
+        let solved = self.cache.solve(scenario, band, Shapes::None, &mut timings).map_err(|e| e.to_string())?;
+        let structure = match &self.current {
+            Some(s) if Arc::ptr_eq(&s.analysis, &solved.analysis) => Arc::clone(s),
+            _ => {
+                let geometry = SceneGeometry::new(&solved.analysis.model);
+                let s = Arc::new(Structure { analysis: solved.analysis, geometry });
+                self.current = Some(Arc::clone(&s));
                 s
             }
         };
-        let parameters = SolveParameters::from_scenario(scenario);
-        let solution = structure
-            .analysis
-            .solve(&parameters, request.band, Shapes::None, &mut Timings::observed(job.stage_reporter()))
-            .map_err(|e| e.to_string())?;
-        Ok(LiveSolution { structure, scenario: scenario.clone(), parameters, solution, rebuilt })
+        let parameters = solved.solution.parameters;
+        Ok(LiveSolution {
+            structure,
+            scenario: scenario.clone(),
+            parameters,
+            solution: solved.solution,
+            rebuilt: solved.rebuilt,
+        })
     }
 }
 
@@ -123,7 +112,7 @@ impl Backend for ShapeBackend {
 pub struct SweepRequest {
     pub structure: Arc<Structure>,
     pub parameters: SolveParameters,
-    pub band: (f64, f64),
+    pub band: Band,
     pub mus: Vec<f64>,
 }
 
@@ -159,27 +148,14 @@ impl Backend for SweepBackend {
             }
             job.set_stage(&format!("μ sweep {}/{}", k + 1, r.mus.len()));
             let parameters = SolveParameters { mu, ..r.parameters };
-            let eigenvalues =
-                r.structure.analysis.stability.eigenvalues(&parameters, r.band).map_err(|e| format!("μ = {mu}: {e}"))?;
+            let eigenvalues = r
+                .structure
+                .analysis
+                .stability
+                .eigenvalues(&parameters, r.band)
+                .map_err(|e| format!("μ = {mu}: {e}"))?;
             points.push(SweepPoint { mu, eigenvalues });
         }
         Ok(points)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn friction_and_damping_keep_the_structure_stiffness_does_not() {
-        let base = Scenario::from_toml_str(include_str!("../../assets/curved-r300.toml"), "curved", &[]).unwrap();
-        let with = |set: &str| Scenario::from_toml_str(include_str!("../../assets/curved-r300.toml"), "curved", &[set.into()]).unwrap();
-        for same in ["friction.mu=0.6", "sleeper.c_l=1000", "friction.velocity.enabled=true", "suspension.c_vertical=5"] {
-            assert_eq!(structure_key(&with(same)), structure_key(&base), "{same}");
-        }
-        for changed in ["sleeper.k_v=40e6", "vehicle.speed_kmh=50", "analysis.cutoff_hz=2000"] {
-            assert_ne!(structure_key(&with(changed)), structure_key(&base), "{changed}");
-        }
     }
 }

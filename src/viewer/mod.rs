@@ -7,9 +7,9 @@
 //! come back tagged with their request, and [`view3d::ModeView`] draws the
 //! selected mode off-screen into a texture that egui shows.
 pub mod app;
+mod file_dialog;
 pub mod live;
 pub mod solver_thread;
-mod file_dialog;
 mod teaching;
 pub mod view3d;
 
@@ -18,8 +18,13 @@ pub use app::{Benchmark, ViewerApp, ViewerOptions};
 /// Opens the viewer window; returns when it is closed. Without a display it
 /// fails at once with a pointer to the headless commands.
 pub fn run(options: ViewerOptions) -> Result<(), String> {
-    if cfg!(target_os = "linux") && std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-        return Err(format!("no display (DISPLAY and WAYLAND_DISPLAY are unset): the viewer needs a window. {HEADLESS}"));
+    if cfg!(target_os = "linux")
+        && std::env::var_os("DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+    {
+        return Err(format!(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset): the viewer needs a window. {HEADLESS}"
+        ));
     }
     let native = eframe::NativeOptions {
         viewport: eframe::egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("railmodes"),

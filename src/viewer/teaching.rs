@@ -1,12 +1,12 @@
 //! The teaching preset: the two-degree-of-freedom friction model of
-//! [`crate::solver::two_dof`], its two frequencies merging into a pair of
+//! [`crate::solver::analysis::two_dof`], its two frequencies merging into a pair of
 //! modes, one growing and one decaying, as μ passes μ_c, next to the full
 //! model's most negative ζ against μ, stacked beside the 3D view.
 
 use eframe::egui;
 use egui_plot::{Corner, HLine, Legend, Line, Plot, PlotPoints, VLine};
 
-use crate::solver::two_dof::TwoDofModel;
+use crate::solver::analysis::two_dof::TwoDofModel;
 
 /// What a plot reads off an eigenvalue λ: its frequency or its growth rate.
 type EigenvaluePart = fn(faer::c64) -> f64;
@@ -17,13 +17,7 @@ const VIEWER_MU: egui::Color32 = egui::Color32::from_rgb(230, 120, 0);
 /// model's most negative ζ at each μ of `full_model` ([μ, ζ] points, the
 /// viewer's μ sweep). A slider edits `mu` when `editable` (the friction–
 /// velocity law off); returns whether it changed.
-pub fn ui(
-    ui: &mut egui::Ui,
-    mu: &mut f64,
-    editable: bool,
-    full_model: &[[f64; 2]],
-    zeta: f64,
-) -> bool {
+pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2]], zeta: f64) -> bool {
     let model = TwoDofModel::CLASSROOM;
     let mu_c = model.flutter_threshold();
     let changed = ui
@@ -41,18 +35,12 @@ pub fn ui(
     let mus: Vec<f64> = (0..=steps).map(|k| top * k as f64 / steps as f64).collect();
     // The two eigenvalues with Im λ > 0, ordered by frequency.
     let upper = |mu: f64| {
-        let mut l: Vec<_> = model
-            .eigenvalues(mu)
-            .into_iter()
-            .filter(|l| l.im > 0.0)
-            .collect();
+        let mut l: Vec<_> = model.eigenvalues(mu).into_iter().filter(|l| l.im > 0.0).collect();
         l.sort_by(|a, b| a.im.total_cmp(&b.im));
         l
     };
     let curve = |k: usize, part: EigenvaluePart| -> PlotPoints {
-        mus.iter()
-            .filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)]))
-            .collect()
+        mus.iter().filter_map(|&m| upper(m).get(k).map(|&l| [m, part(l)])).collect()
     };
     let full_onset = full_model.iter().find(|p| p[1] < zeta).map(|p| p[0]);
     ui.label(format!(
@@ -78,25 +66,11 @@ pub fn ui(
             .height(height)
             .x_axis_label("μ")
             .y_axis_label(y_label)
-            .legend(
-                Legend::default()
-                    .position(corner)
-                    .text_style(egui::TextStyle::Small),
-            )
+            .legend(Legend::default().position(corner).text_style(egui::TextStyle::Small))
     };
     let parts: [(&str, &str, Corner, EigenvaluePart); 2] = [
-        (
-            "two-dof frequency",
-            "2-DOF f [Hz]",
-            Corner::LeftBottom,
-            |l| l.im / std::f64::consts::TAU,
-        ),
-        (
-            "two-dof growth",
-            "2-DOF Re λ [1/s]",
-            Corner::LeftTop,
-            |l| l.re,
-        ),
+        ("two-dof frequency", "2-DOF f [Hz]", Corner::LeftBottom, |l| l.im / std::f64::consts::TAU),
+        ("two-dof growth", "2-DOF Re λ [1/s]", Corner::LeftTop, |l| l.re),
     ];
     for (id, y_label, corner, part) in parts {
         plot(id, y_label, corner).show(ui, |p| {
@@ -108,12 +82,9 @@ pub fn ui(
     }
     plot("full model zeta", "full model min ζ", Corner::LeftBottom).show(ui, |p| {
         p.line(
-            Line::new("full model", PlotPoints::from(full_model.to_vec()))
-                .color(egui::Color32::from_rgb(70, 130, 220)),
+            Line::new("full model", PlotPoints::from(full_model.to_vec())).color(egui::Color32::from_rgb(70, 130, 220)),
         );
-        p.hline(
-            HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)),
-        );
+        p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
         p.vline(VLine::new(format!("viewer μ = {mu:.3}"), mu).color(VIEWER_MU));
     });
     changed

@@ -101,7 +101,7 @@ impl ModeView {
     pub fn show(&mut self, structure: &Arc<Structure>, shape: Option<(&[faer::c64], f64)>) {
         let same = self.scene_of.as_ref().is_some_and(|s| Arc::ptr_eq(s, structure));
         if !same || self.scene.is_none() {
-            self.scene = Some(ModeScene::from_geometry(structure.geometry.clone()));
+            self.scene = Some(ModeScene::new(structure.geometry.clone()));
             self.scene_of = Some(Arc::clone(structure));
             if self.orbit.is_none() {
                 self.preset(self.preset);
@@ -153,7 +153,13 @@ impl ModeView {
         let ppp = ui.ctx().pixels_per_point();
         let (w, h) = (((size.x * ppp) as u32).max(1), ((size.y * ppp) as u32).max(1));
         let (Some(scene), Some(settings)) = (&self.scene, self.settings(display, w, h)) else {
-            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, "no model yet", Default::default(), ui.visuals().text_color());
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no model yet",
+                Default::default(),
+                ui.visuals().text_color(),
+            );
             return;
         };
         match self.renderer.draw(scene, &settings) {
@@ -163,7 +169,12 @@ impl ModeView {
                 let mut egui_renderer = self.render_state.renderer.write();
                 let id = match self.texture {
                     Some(id) => {
-                        egui_renderer.update_egui_texture_from_wgpu_texture(device, &view, wgpu::FilterMode::Linear, id);
+                        egui_renderer.update_egui_texture_from_wgpu_texture(
+                            device,
+                            &view,
+                            wgpu::FilterMode::Linear,
+                            id,
+                        );
                         id
                     }
                     None => egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear),
@@ -182,7 +193,9 @@ impl ModeView {
         let delta = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Primary) {
             orbit.orbit(-delta.x * 0.01, delta.y * 0.01);
-        } else if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
+        } else if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+        {
             let per_point = orbit.distance * 0.0015;
             orbit.pan(-delta.x * per_point, delta.y * per_point);
         }
@@ -214,7 +227,7 @@ impl ModeView {
         let (Some(scene), Some(settings)) = (&self.scene, self.settings(display, w.max(16), h.max(16))) else {
             return Err("nothing to export yet".into());
         };
-        let report = crate::render::write_frames(&mut self.renderer, scene, &settings, frames, dir, Some(gif))
+        let report = crate::export::frames::write_frames(&mut self.renderer, scene, &settings, frames, dir, Some(gif))
             .map_err(|e| e.to_string())?;
         Ok(format!("{} frames in {}, GIF {}", report.files.len(), dir.display(), gif.display()))
     }

@@ -1,0 +1,206 @@
+//! The paper's step (3): normal modes of the tied, frictionless system (rail
+//! ends hinged, normal displacements tied at each contact) up to the cutoff,
+//! with each mode's share of kinetic energy in the high rail, the low rail and
+//! the wheelset.
+
+use std::sync::Arc;
+
+use faer::sparse::{SparseColMat, Triplet};
+use faer::Mat;
+
+use crate::solver::analysis::basis::ModalBasis;
+use crate::solver::analysis::friction::{FrictionContact, FullMatrices, ReducedFriction};
+use crate::solver::analysis::timings::Timings;
+use crate::solver::model::constraints::{ConstraintError, DofReduction};
+use crate::solver::model::{EnergyShares, Model, Part};
+use crate::solver::numerics::eigen::{
+    modes_below_with_report, residual_modes, CraigBampton, EigenError, LanczosOptions, NormalModes, SolveReport,
+};
+
+/// The tied system's symmetric pencil on the reduced DOFs.
+pub struct TiedSystem {
+    pub reduction: DofReduction,
+    pub stiffness: SparseColMat<usize, f64>,
+    pub mass: SparseColMat<usize, f64>,
+    /// Tᵀ C_g T per damper group (`assembly::DamperGroup::ALL` order).
+    pub damping_groups: Vec<SparseColMat<usize, f64>>,
+    /// Yuan's elimination of the contacts' normal forces on these DOFs (the
+    /// friction terms before any projection).
+    pub friction: ReducedFriction,
+}
+
+impl TiedSystem {
+    /// Eliminates the fixed DOFs and one wheel DOF per contact tie, and reads
+    /// the friction contacts' rows off the eliminated DOFs (`friction`).
+    pub fn new(model: &Model) -> Result<Self, ConstraintError> {
+        let parts = model.dof_parts();
+        let gaps = model.contact_ties();
+        let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &gaps, |d| parts[d] == Part::Wheelset)?;
+        let m = &model.matrices;
+        let ((stiffness, mass), damping_groups) = rayon::join(
+            || rayon::join(|| reduction.reduce(&m.stiffness), || reduction.reduce(&m.mass)),
+            || m.damping_groups.iter().map(|g| reduction.reduce(g)).collect(),
+        );
+        let slips: Vec<_> = model.contacts.iter().map(|c| model.relative_displacement(c, c.frame.friction)).collect();
+        let contacts: Vec<FrictionContact> =
+            gaps.iter().zip(&slips).map(|(gap, slip)| FrictionContact { gap, slip }).collect();
+        let full = FullMatrices { stiffness: &m.stiffness, mass: &m.mass, damping_groups: &m.damping_groups };
+        let friction = ReducedFriction::new(&full, &reduction, &contacts);
+        Ok(TiedSystem { stiffness, mass, damping_groups, friction, reduction })
+    }
+
+    /// Per reduced DOF: whether the Craig–Bampton reduction condenses it,
+    /// i.e. it belongs to the wheelset and no contact tie names it. The
+    /// wheelset touches the rails only through the ties, so the reduction's
+    /// boundary is the DOFs of the tie expressions: the contact nodes' kept
+    /// DOFs (they also hold the wheelset's spin, which the normal ties leave
+    /// free) and the rail nodes'.
+    pub fn wheelset_interior(&self, model: &Model) -> Vec<bool> {
+        let parts = model.dof_parts();
+        let mut interior = vec![false; self.reduction.reduced_len()];
+        for (d, &part) in parts.iter().enumerate().take(model.ndof) {
+            if let Some(r) = self.reduction.identity_index(d) {
+                interior[r] = part == Part::Wheelset;
+            }
+        }
+        for tie in model.contact_ties() {
+            for r in tie.dofs.iter().filter_map(|&d| self.reduction.identity_index(d)) {
+                interior[r] = false;
+            }
+        }
+        interior
+    }
+
+    /// The mass matrix entries of one rail on the reduced DOFs. The mass
+    /// matrix has no entries between parts (each element belongs to one
+    /// part), and every rail DOF is either fixed or kept as it is by the tie
+    /// reduction (the eliminated DOFs are the wheelset's), so the rail's
+    /// kinetic energy is qᵀ M_rail q on the reduced vector q.
+    pub fn rail_mass(&self, model: &Model, rail: Part) -> SparseColMat<usize, f64> {
+        let parts = model.dof_parts();
+        let m = &model.matrices.mass;
+        let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+        let reduced = |d: usize| self.reduction.identity_index(d);
+        let mut entries = Vec::new();
+        for c in (0..model.ndof).filter(|&c| parts[c] == rail) {
+            let Some(rc) = reduced(c) else { continue };
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                if let Some(rr) = reduced(row_idx[p]) {
+                    entries.push(Triplet::new(rr, rc, val[p]));
+                }
+            }
+        }
+        let n = self.reduction.reduced_len();
+        SparseColMat::try_new_from_triplets(n, n, &entries).expect("reduced indices are below the reduced size")
+    }
+}
+
+/// The reduced pencils' slices: a Craig–Bampton pencil factorises in milliseconds, so smaller
+/// slices than the default (cheaper reorthogonalisation per mode) win: on the curved scenario
+/// 64 took 2.6 s against 3.3 s for 160.
+const REDUCED_MODES_PER_SLICE: usize = 64;
+
+/// Normal modes with their kinetic-energy shares.
+pub struct NormalModeAnalysis {
+    /// The modes, M-orthonormal on the tied DOFs; in the wheelset's
+    /// Craig–Bampton coordinates when the scenario reduces it (`modes.map`).
+    pub modes: ModalBasis,
+    /// Where the eigen solver's time went (slices, factorisations).
+    pub report: SolveReport,
+    /// Per mode: share of kinetic energy in [high rail, low rail, wheelset]
+    /// (sums to 1).
+    pub energy_shares: Vec<EnergyShares>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModesError {
+    #[error("contact ties: {0}")]
+    Constraint(#[from] ConstraintError),
+    #[error("normal modes: {0}")]
+    Eigen(#[from] EigenError),
+    #[error("wheelset reduction: {0}")]
+    Reduction(EigenError),
+}
+
+impl NormalModeAnalysis {
+    pub fn run(model: &Model, tied: &TiedSystem, timings: &mut Timings) -> Result<Self, ModesError> {
+        let options = LanczosOptions::default();
+        let observer = timings.observer();
+        let progress = |stage: &'static str| {
+            let observer = observer.clone();
+            move |done: usize, slices: usize| {
+                if let Some(tell) = &observer {
+                    tell(&format!("{stage}: {done} of {slices} spectrum slices"));
+                }
+            }
+        };
+        let cutoff = model.scenario.cutoff_omega2();
+        let (modes, report) = match model.scenario.wheelset_cutoff_omega2() {
+            None => {
+                let (modes, report) = timings.time("normal modes", || {
+                    modes_below_with_report(&tied.stiffness, &tied.mass, cutoff, &options, &progress("normal modes"))
+                })?;
+                (ModalBasis { modes, map: None }, report)
+            }
+            Some(interior_cutoff) => {
+                let interior = tied.wheelset_interior(model);
+                let reduction = timings
+                    .time("wheelset reduction", || {
+                        let on_slice = progress("wheelset reduction");
+                        // The complex step reads the slave DOFs' rows, which reach into the
+                        // interior: their static responses join the reduction's basis.
+                        let loads = tied.friction.directions(tied.reduction.reduced_len());
+                        CraigBampton::new(
+                            &tied.stiffness,
+                            &tied.mass,
+                            &interior,
+                            loads.as_ref(),
+                            interior_cutoff,
+                            &options,
+                            &on_slice,
+                        )
+                    })
+                    .map_err(ModesError::Reduction)?;
+                let reduced_options = LanczosOptions { modes_per_slice: REDUCED_MODES_PER_SLICE, ..options };
+                let (modes, report) = timings.time("normal modes", || {
+                    let on_slice = progress("normal modes");
+                    modes_below_with_report(&reduction.stiffness, &reduction.mass, cutoff, &reduced_options, &on_slice)
+                })?;
+                (ModalBasis { modes, map: Some(Arc::new(reduction)) }, report)
+            }
+        };
+        let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes));
+        Ok(NormalModeAnalysis { modes, report, energy_shares })
+    }
+
+    /// The residual-flexibility Ritz pairs of `loads` (columns on the tied
+    /// DOFs) that complete the modes (`eigen::residual_modes`), in the
+    /// modes' coordinates: found on the reduced pencil when the wheelset is
+    /// reduced, whose constraint modes carry the static response to loads at
+    /// the contacts exactly.
+    pub fn static_corrections(
+        &self,
+        tied: &TiedSystem,
+        loads: &Mat<f64>,
+        shift: f64,
+    ) -> Result<NormalModes, EigenError> {
+        match &self.modes.map {
+            None => residual_modes(&tied.stiffness, &tied.mass, &self.modes.modes, loads, shift),
+            Some(map) => {
+                residual_modes(&map.stiffness, &map.mass, &self.modes.modes, &map.project(loads.as_ref()), shift)
+            }
+        }
+    }
+
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.modes.modes.eigenvalues.iter().map(|&w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+    }
+}
+
+/// Share of kinetic energy uᵀ M_p u per part p for u = T φ with
+/// φᵀ (Tᵀ M T) φ = 1: each rail's share through its own (small, banded)
+/// mass block (`TiedSystem::rail_mass`); the wheelset has the rest.
+fn energy_shares(model: &Model, tied: &TiedSystem, modes: &ModalBasis) -> Vec<EnergyShares> {
+    let [high, low] = [Part::HighRail, Part::LowRail].map(|rail| modes.quadratic_forms(&tied.rail_mass(model, rail)));
+    high.iter().zip(&low).map(|(&h, &l)| EnergyShares::from_rails(h, l)).collect()
+}

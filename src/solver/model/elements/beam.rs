@@ -1,0 +1,650 @@
+//! Two-node, 12-DOF Timoshenko beam element for the rails.
+//!
+//! Rails are stocky at the wavelengths of interest (supports every 0.6 m, modes
+//! up to a few kHz), so shear deformation and rotary inertia both matter: the
+//! pinned–pinned frequency of a 60 kg/m rail is about 25 % below its
+//! Euler–Bernoulli value. The element therefore uses
+//!
+//! - the exact (shear-corrected) stiffness of a uniform Timoshenko beam,
+//!   Φ = 12 E I / (κ G A L²) in each bending plane, and
+//! - the consistent mass built from the same static shape functions, with
+//!   rotary inertia and the Φ terms (Przemieniecki, *Theory of Matrix
+//!   Structural Analysis*, §11; Friedman & Kosmatka, Comput. Struct. 47 (1993)),
+//!
+//! plus linear rod terms for extension and for St-Venant torsion. The section's
+//! shear centre is taken at its centroid and warping is ignored.
+//!
+//! Local frame: x runs from node a to node b, y is the section's lateral axis
+//! (the caller's `lateral_axis`, orthogonalised against x; the rails' 1/40 cant
+//! comes in through it), z = x × y is the section's vertical axis. Matrices are
+//! returned in global axes, DOFs per node (ux, uy, uz, rx, ry, rz), node a first.
+
+use faer::Mat;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::solver::scenario::material::Material;
+
+/// Degrees of freedom per beam node: three translations, three rotations.
+pub const NODE_DOFS: usize = 6;
+/// Degrees of freedom of one element.
+pub const ELEMENT_DOFS: usize = 2 * NODE_DOFS;
+
+/// Smallest sine of the angle between the lateral axis and the element axis
+/// that still defines a usable frame; below it the orthogonalisation would
+/// amplify rounding in the caller's vector by more than a million.
+const MIN_LATERAL_SINE: f64 = 1e-6;
+
+/// Cross-section properties of a prismatic beam, SI units, about the centroid.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BeamSection {
+    /// Cross-section area A, m².
+    pub area: f64,
+    /// Second moment of area for bending in the vertical plane (about the
+    /// section's lateral axis), m⁴.
+    pub i_vertical: f64,
+    /// Second moment of area for bending in the lateral plane (about the
+    /// section's vertical axis), m⁴.
+    pub i_lateral: f64,
+    /// St-Venant torsion constant J, m⁴ (torsional stiffness G J).
+    pub torsion_constant: f64,
+    /// Polar second moment I_p for the torsional rotary inertia ρ I_p, m⁴;
+    /// normally `i_vertical + i_lateral`.
+    pub polar_inertia: f64,
+    /// Shear coefficient κ for vertical shear (bending in the vertical plane).
+    pub shear_coefficient_vertical: f64,
+    /// Shear coefficient κ for lateral shear (bending in the lateral plane).
+    pub shear_coefficient_lateral: f64,
+}
+
+/// Element matrices in global axes, 12 × 12, DOFs (ux, uy, uz, rx, ry, rz) of
+/// node a then node b.
+#[derive(Clone, Debug)]
+pub struct BeamElement {
+    pub stiffness: Mat<f64>,
+    pub mass: Mat<f64>,
+}
+
+/// Why a beam element could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum BeamError {
+    #[error("beam node coordinates are not finite: a = {a}, b = {b}")]
+    NonFiniteNode { a: DVec3, b: DVec3 },
+    #[error("beam element has zero length (both nodes at {0})")]
+    ZeroLength(DVec3),
+    #[error("beam lateral axis {lateral_axis} is zero, not finite or parallel to the element axis {element_axis}")]
+    LateralAxisParallel { lateral_axis: DVec3, element_axis: DVec3 },
+    #[error("beam property {name} must be positive and finite, got {value}")]
+    InvalidProperty { name: &'static str, value: f64 },
+}
+
+/// Stiffness and consistent mass of the Timoshenko beam element from `a` to `b`
+/// whose section lateral axis is `lateral_axis` (any vector not parallel to
+/// b − a; its component along the element is discarded).
+pub fn timoshenko_element(
+    a: DVec3,
+    b: DVec3,
+    lateral_axis: DVec3,
+    section: &BeamSection,
+    material: &Material,
+) -> Result<BeamElement, BeamError> {
+    validate(section, material)?;
+    let (length, frame) = local_frame(a, b, lateral_axis)?;
+    let (k_local, m_local) = local_matrices(length, section, material);
+    let t = rotation(&frame);
+    Ok(BeamElement { stiffness: to_global(&k_local, &t), mass: to_global(&m_local, &t) })
+}
+
+fn validate(section: &BeamSection, material: &Material) -> Result<(), BeamError> {
+    let positive = [
+        ("area", section.area),
+        ("i_vertical", section.i_vertical),
+        ("i_lateral", section.i_lateral),
+        ("torsion_constant", section.torsion_constant),
+        ("polar_inertia", section.polar_inertia),
+        ("shear_coefficient_vertical", section.shear_coefficient_vertical),
+        ("shear_coefficient_lateral", section.shear_coefficient_lateral),
+        ("youngs_modulus", material.youngs_modulus),
+        ("density", material.density),
+        // G = E / (2 (1 + ν)) must be positive: ν > −1.
+        ("1 + poisson_ratio", 1.0 + material.poisson_ratio),
+    ];
+    match positive.into_iter().find(|&(_, value)| !(value.is_finite() && value > 0.0)) {
+        Some((name, value)) => Err(BeamError::InvalidProperty { name, value }),
+        None => Ok(()),
+    }
+}
+
+/// Element length and local axes [x, y, z] as unit vectors in global axes.
+fn local_frame(a: DVec3, b: DVec3, lateral_axis: DVec3) -> Result<(f64, [DVec3; 3]), BeamError> {
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(BeamError::NonFiniteNode { a, b });
+    }
+    let axis = b - a;
+    let length = axis.length();
+    if length == 0.0 {
+        return Err(BeamError::ZeroLength(a));
+    }
+    let x = axis / length;
+    let lateral_length = lateral_axis.length();
+    let perpendicular = lateral_axis - lateral_axis.dot(x) * x;
+    if !(lateral_length.is_finite() && perpendicular.length() > MIN_LATERAL_SINE * lateral_length) {
+        return Err(BeamError::LateralAxisParallel { lateral_axis, element_axis: x });
+    }
+    let y = perpendicular.normalize();
+    Ok((length, [x, y, x.cross(y)]))
+}
+
+/// Local stiffness and mass, DOFs per node (u, v, w, θx, θy, θz) along the
+/// local (x, y, z) axes.
+fn local_matrices(length: f64, section: &BeamSection, material: &Material) -> ([[f64; 12]; 12], [[f64; 12]; 12]) {
+    let (e, g, rho) = (material.youngs_modulus, material.shear_modulus(), material.density);
+    let s = section;
+    let mut k = [[0.0; 12]; 12];
+    let mut m = [[0.0; 12]; 12];
+
+    let (rod_k, rod_m) = rod(e * s.area, rho * s.area, length);
+    scatter(&mut k, &mut m, &rod_k, &rod_m, [0, 6], [1.0; 2]);
+    let (rod_k, rod_m) = rod(g * s.torsion_constant, rho * s.polar_inertia, length);
+    scatter(&mut k, &mut m, &rod_k, &rod_m, [3, 9], [1.0; 2]);
+
+    // Lateral plane: v along y with θz = v' − γ.
+    let lateral = BendingPlane {
+        flexural: e * s.i_lateral,
+        shear: s.shear_coefficient_lateral * g * s.area,
+        mass: rho * s.area,
+        rotary: rho * s.i_lateral,
+    };
+    let (bend_k, bend_m) = lateral.matrices(length);
+    scatter(&mut k, &mut m, &bend_k, &bend_m, [1, 5, 7, 11], [1.0; 4]);
+
+    // Vertical plane: w along z with −θy = w' − γ (a positive θy tilts x
+    // towards −z), so the same matrices apply with the rotations negated.
+    let vertical = BendingPlane {
+        flexural: e * s.i_vertical,
+        shear: s.shear_coefficient_vertical * g * s.area,
+        mass: rho * s.area,
+        rotary: rho * s.i_vertical,
+    };
+    let (bend_k, bend_m) = vertical.matrices(length);
+    scatter(&mut k, &mut m, &bend_k, &bend_m, [2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
+
+    (k, m)
+}
+
+/// Two-node linear rod (extension or St-Venant torsion): stiffness per unit
+/// strain `rigidity`, inertia per unit length `inertia`, consistent mass.
+fn rod(rigidity: f64, inertia: f64, length: f64) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+    let k = rigidity / length;
+    let m = inertia * length / 6.0;
+    ([[k, -k], [-k, k]], [[2.0 * m, m], [m, 2.0 * m]])
+}
+
+/// One bending plane of a uniform Timoshenko beam.
+struct BendingPlane {
+    /// E I, N m².
+    flexural: f64,
+    /// κ G A, N.
+    shear: f64,
+    /// ρ A, kg/m.
+    mass: f64,
+    /// ρ I, kg m.
+    rotary: f64,
+}
+
+impl BendingPlane {
+    /// Exact stiffness and consistent mass for DOFs (v₁, θ₁, v₂, θ₂) with
+    /// θ = v' − γ, from the static Timoshenko shape functions (cubic v,
+    /// quadratic θ), which make the stiffness exact for a uniform beam.
+    fn matrices(&self, l: f64) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
+        let phi = 12.0 * self.flexural / (self.shear * l * l);
+        let p2 = phi * phi;
+        let l2 = l * l;
+
+        let c = self.flexural / ((1.0 + phi) * l * l2);
+        let (k11, k12, k22, k24) = (12.0 * c, 6.0 * l * c, (4.0 + phi) * l2 * c, (2.0 - phi) * l2 * c);
+        let stiffness = [[k11, k12, -k11, k12], [k12, k22, -k12, k24], [-k11, -k12, k11, -k12], [k12, k24, -k12, k22]];
+
+        // Translational inertia ρA ∫ Nᵥᵀ Nᵥ.
+        let c = self.mass * l / ((1.0 + phi) * (1.0 + phi));
+        let t11 = c * (13.0 / 35.0 + 7.0 / 10.0 * phi + p2 / 3.0);
+        let t12 = c * l * (11.0 / 210.0 + 11.0 / 120.0 * phi + p2 / 24.0);
+        let t13 = c * (9.0 / 70.0 + 3.0 / 10.0 * phi + p2 / 6.0);
+        let t14 = -c * l * (13.0 / 420.0 + 3.0 / 40.0 * phi + p2 / 24.0);
+        let t22 = c * l2 * (1.0 / 105.0 + phi / 60.0 + p2 / 120.0);
+        let t24 = -c * l2 * (1.0 / 140.0 + phi / 60.0 + p2 / 120.0);
+        // Rotary inertia ρI ∫ N_θᵀ N_θ.
+        let c = self.rotary / ((1.0 + phi) * (1.0 + phi) * l);
+        let r11 = c * 6.0 / 5.0;
+        let r12 = c * l * (1.0 / 10.0 - phi / 2.0);
+        let r22 = c * l2 * (2.0 / 15.0 + phi / 6.0 + p2 / 3.0);
+        let r24 = c * l2 * (-1.0 / 30.0 - phi / 6.0 + p2 / 6.0);
+        let mass = [
+            [t11 + r11, t12 + r12, t13 - r11, t14 + r12],
+            [t12 + r12, t22 + r22, -t14 - r12, t24 + r24],
+            [t13 - r11, -t14 - r12, t11 + r11, -t12 - r12],
+            [t14 + r12, t24 + r24, -t12 - r12, t22 + r22],
+        ];
+        (stiffness, mass)
+    }
+}
+
+/// Adds an N-DOF sub-problem into the local 12 × 12 matrices at `dofs`, with
+/// each sub-problem DOF multiplied by `signs` (to flip rotation conventions).
+fn scatter<const N: usize>(
+    k: &mut [[f64; 12]; 12],
+    m: &mut [[f64; 12]; 12],
+    sub_k: &[[f64; N]; N],
+    sub_m: &[[f64; N]; N],
+    dofs: [usize; N],
+    signs: [f64; N],
+) {
+    for i in 0..N {
+        for j in 0..N {
+            let sign = signs[i] * signs[j];
+            k[dofs[i]][dofs[j]] += sign * sub_k[i][j];
+            m[dofs[i]][dofs[j]] += sign * sub_m[i][j];
+        }
+    }
+}
+
+/// T with q_local = T q_global: the rows of each 3 × 3 block are the local
+/// axes in global coordinates.
+fn rotation(frame: &[DVec3; 3]) -> Mat<f64> {
+    Mat::from_fn(ELEMENT_DOFS, ELEMENT_DOFS, |i, j| if i / 3 == j / 3 { frame[i % 3][j % 3] } else { 0.0 })
+}
+
+/// Tᵀ A T, symmetrised so that rounding leaves no asymmetry for the
+/// symmetric eigen solvers downstream.
+fn to_global(local: &[[f64; 12]; 12], t: &Mat<f64>) -> Mat<f64> {
+    let a = Mat::from_fn(ELEMENT_DOFS, ELEMENT_DOFS, |i, j| local[i][j]);
+    let g = t.transpose() * &a * t;
+    Mat::from_fn(ELEMENT_DOFS, ELEMENT_DOFS, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]))
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::solver::numerics::eigen::dense::generalized_symmetric;
+    use faer::linalg::solvers::Solve;
+    use faer::Side;
+    use glam::DQuat;
+    use std::f64::consts::PI;
+
+    /// Angular frequency ω (rad/s) of the n-th flexural mode of a simply
+    /// supported uniform Timoshenko beam, lower (flexural) branch.
+    ///
+    /// With w = W sin(kx), ψ = Ψ cos(kx), k = nπ/L (which satisfies w = 0 and
+    /// ψ' = 0 at both ends), the equations ρA ẅ = κGA (w'' − ψ') and
+    /// ρI ψ̈ = EI ψ'' + κGA (w' − ψ) give
+    /// ρA ρI ω⁴ − [ρA (EI k² + κGA) + ρI κGA k²] ω² + κGA EI k⁴ = 0,
+    /// whose two roots are the two spectra; the smaller is the flexural one.
+    pub(crate) fn timoshenko_simply_supported_frequency(
+        n: usize,
+        length: f64,
+        i: f64,
+        area: f64,
+        kappa: f64,
+        material: &Material,
+    ) -> f64 {
+        let k = n as f64 * PI / length;
+        let (ei, kga) = (material.youngs_modulus * i, kappa * material.shear_modulus() * area);
+        let (rho_a, rho_i) = (material.density * area, material.density * i);
+        let a = rho_a * rho_i;
+        let b = rho_a * (ei * k * k + kga) + rho_i * kga * k * k;
+        let c = kga * ei * k.powi(4);
+        // Smaller root of a x² − b x + c, written without cancellation.
+        let omega2 = 2.0 * c / (b + (b * b - 4.0 * a * c).sqrt());
+        omega2.sqrt()
+    }
+
+    /// Angular frequency ω = (nπ/L)² √(E I / (ρ A)) of the n-th mode of a
+    /// simply supported Euler–Bernoulli beam, rad/s.
+    fn euler_bernoulli_simply_supported_frequency(
+        n: usize,
+        length: f64,
+        i: f64,
+        area: f64,
+        material: &Material,
+    ) -> f64 {
+        (n as f64 * PI / length).powi(2) * (material.youngs_modulus * i / (material.density * area)).sqrt()
+    }
+
+    /// A 60 kg/m rail-like section (facts.md: CHN60 / 60E1 values rounded).
+    fn rail_section() -> BeamSection {
+        BeamSection {
+            area: 7.7e-3,
+            i_vertical: 3.2e-5,
+            i_lateral: 5.2e-6,
+            torsion_constant: 2.21e-6,
+            polar_inertia: 3.2e-5 + 5.2e-6,
+            shear_coefficient_vertical: 0.4,
+            shear_coefficient_lateral: 0.55,
+        }
+    }
+
+    /// Dense K and M of a straight beam from `a` to `b` cut into `elements`
+    /// equal elements, nodes numbered from `a`.
+    fn assemble_line(a: DVec3, b: DVec3, lateral: DVec3, elements: usize) -> (Mat<f64>, Mat<f64>) {
+        let n = NODE_DOFS * (elements + 1);
+        let mut k = Mat::<f64>::zeros(n, n);
+        let mut m = Mat::<f64>::zeros(n, n);
+        let node = |i: usize| a + (b - a) * (i as f64 / elements as f64);
+        for e in 0..elements {
+            let el = timoshenko_element(node(e), node(e + 1), lateral, &rail_section(), &Material::default()).unwrap();
+            let offset = NODE_DOFS * e;
+            for i in 0..ELEMENT_DOFS {
+                for j in 0..ELEMENT_DOFS {
+                    k[(offset + i, offset + j)] += el.stiffness[(i, j)];
+                    m[(offset + i, offset + j)] += el.mass[(i, j)];
+                }
+            }
+        }
+        (k, m)
+    }
+
+    /// Global DOFs of the two end nodes restrained by pins: all translations,
+    /// plus the global rotation `rx` when `torsion` (the beam must then lie
+    /// along global x for it to be the torsion rotation).
+    fn pinned_end_dofs(elements: usize, torsion: bool) -> Vec<usize> {
+        let per_node: &[usize] = if torsion { &[0, 1, 2, 3] } else { &[0, 1, 2] };
+        [0, elements].iter().flat_map(|&node| per_node.iter().map(move |&d| NODE_DOFS * node + d)).collect()
+    }
+
+    /// Eigenpairs of the problem with `fixed` DOFs removed; eigenvectors are
+    /// returned expanded to all DOFs (zeros at the fixed ones).
+    ///
+    /// K is divided by c = max K_ii / M_ii (≈ the largest ω²) before the solve:
+    /// faer 0.24.4's divide-and-conquer symmetric eigen solver (n ≥ 128) is
+    /// not scale-invariant, and on these matrices (‖L⁻¹ K L⁻ᵀ‖ ≈ 1e12) it
+    /// returned eigenpairs with residuals of 1e-4 ‖A‖ unless scaled to O(1).
+    /// Every pair is checked against K φ = ω² M φ.
+    fn constrained_modes(k: &Mat<f64>, m: &Mat<f64>, fixed: &[usize]) -> (Vec<f64>, Mat<f64>) {
+        let free: Vec<usize> = (0..k.nrows()).filter(|d| !fixed.contains(d)).collect();
+        let c = free.iter().map(|&d| k[(d, d)] / m[(d, d)]).fold(0.0, f64::max);
+        let kf = Mat::from_fn(free.len(), free.len(), |i, j| k[(free[i], free[j])] / c);
+        let mf = Mat::from_fn(free.len(), free.len(), |i, j| m[(free[i], free[j])]);
+        let (scaled, phi) = generalized_symmetric(&kf, &mf).unwrap();
+        let residual =
+            &kf * &phi - &mf * &phi * Mat::from_fn(free.len(), free.len(), |i, j| if i == j { scaled[i] } else { 0.0 });
+        let scale = kf.norm_l2() + mf.norm_l2() * scaled[free.len() - 1].abs();
+        for mode in 0..free.len() {
+            let r = residual.col(mode).norm_l2() / (scale * phi.col(mode).norm_l2());
+            assert!(r < 1e-12, "eigenpair {mode} has relative residual {r:.1e}");
+        }
+        let mut full = Mat::<f64>::zeros(k.nrows(), free.len());
+        for (r, &d) in free.iter().enumerate() {
+            for c in 0..free.len() {
+                full[(d, c)] = phi[(r, c)];
+            }
+        }
+        (scaled.iter().map(|v| v * c).collect(), full)
+    }
+
+    /// Motion families of a beam along global x with lateral axis global y,
+    /// as local DOF indices within a node.
+    const AXIAL: &[usize] = &[0];
+    const LATERAL: &[usize] = &[1, 5];
+    const VERTICAL: &[usize] = &[2, 4];
+    const TORSION: &[usize] = &[3];
+
+    /// Angular frequencies of the modes of `family`, ascending. For a beam
+    /// along x the families decouple: each mode's kinetic energy (φᵀ M φ = 1)
+    /// must lie wholly in one family, which is checked.
+    fn family_frequencies(values: &[f64], phi: &Mat<f64>, m: &Mat<f64>, family: &[usize]) -> Vec<f64> {
+        let energy_in = |mode: usize, f: &[usize]| {
+            let dofs: Vec<usize> = (0..m.nrows()).filter(|d| f.contains(&(d % NODE_DOFS))).collect();
+            dofs.iter()
+                .flat_map(|&i| dofs.iter().map(move |&j| (i, j)))
+                .map(|(i, j)| phi[(i, mode)] * m[(i, j)] * phi[(j, mode)])
+                .sum::<f64>()
+        };
+        let mut out = Vec::new();
+        for (mode, &value) in values.iter().enumerate() {
+            let fractions = [AXIAL, LATERAL, VERTICAL, TORSION].map(|f| energy_in(mode, f));
+            assert!(fractions.iter().any(|&e| (e - 1.0).abs() < 1e-9), "mode {mode} mixes families: {fractions:?}");
+            if energy_in(mode, family) > 0.5 {
+                out.push(value.sqrt());
+            }
+        }
+        out
+    }
+
+    fn relative_error(fe: f64, exact: f64) -> f64 {
+        (fe - exact) / exact
+    }
+
+    /// Simply supported 1.5 m rail (shear halves the 5th vertical frequency
+    /// against Euler–Bernoulli): the first five bending modes in each plane
+    /// against the closed-form Timoshenko frequencies. The element's shear
+    /// strain is constant per element, so where shear dominates the error
+    /// falls only as h² (vertical 5th mode: +1.8 % with 20 elements, +0.45 %
+    /// with 40, +0.11 % with 80); 60 elements put 12 per half-wave of the 5th
+    /// mode. The consistent mass makes every FE frequency an upper bound.
+    #[test]
+    fn simply_supported_bending_matches_timoshenko_closed_form() {
+        let (length, elements) = (1.5, 60);
+        let (k, m) = assemble_line(DVec3::ZERO, DVec3::X * length, DVec3::Y, elements);
+        let (values, phi) = constrained_modes(&k, &m, &pinned_end_dofs(elements, true));
+        let s = rail_section();
+        let material = Material::default();
+        for (name, family, i, kappa) in [
+            ("vertical", VERTICAL, s.i_vertical, s.shear_coefficient_vertical),
+            ("lateral", LATERAL, s.i_lateral, s.shear_coefficient_lateral),
+        ] {
+            let fe = family_frequencies(&values, &phi, &m, family);
+            for n in 1..=5 {
+                let exact = timoshenko_simply_supported_frequency(n, length, i, s.area, kappa, &material);
+                let eb = euler_bernoulli_simply_supported_frequency(n, length, i, s.area, &material);
+                let err = relative_error(fe[n - 1], exact);
+                println!(
+                    "{name} n={n}: FE {:.2} Hz, Timoshenko {:.2} Hz (EB {:.2} Hz), error {:+.4} %",
+                    fe[n - 1] / (2.0 * PI),
+                    exact / (2.0 * PI),
+                    eb / (2.0 * PI),
+                    100.0 * err
+                );
+                assert!(err > -1e-9 && err < 5e-3, "{name} mode {n}: FE {} vs closed form {exact}", fe[n - 1]);
+            }
+        }
+    }
+
+    /// First torsion mode of the 1.5 m rail with twist fixed at both ends
+    /// against ω = (π/L) √(G J / (ρ I_p)).
+    #[test]
+    fn first_torsion_mode_matches_closed_form() {
+        let (length, elements) = (1.5, 20);
+        let (k, m) = assemble_line(DVec3::ZERO, DVec3::X * length, DVec3::Y, elements);
+        let (values, phi) = constrained_modes(&k, &m, &pinned_end_dofs(elements, true));
+        let (s, material) = (rail_section(), Material::default());
+        let exact =
+            PI / length * (material.shear_modulus() * s.torsion_constant / (material.density * s.polar_inertia)).sqrt();
+        let fe = family_frequencies(&values, &phi, &m, TORSION)[0];
+        let err = relative_error(fe, exact);
+        println!(
+            "torsion n=1: FE {:.2} Hz, exact {:.2} Hz, error {:+.4} %",
+            fe / (2.0 * PI),
+            exact / (2.0 * PI),
+            100.0 * err
+        );
+        assert!(err.abs() < 5e-3, "torsion: FE {fe} vs closed form {exact}");
+    }
+
+    /// A 100 m rail (slenderness L/r ≈ 1600 vertically) against the
+    /// Euler–Bernoulli frequencies, first five modes in each plane.
+    #[test]
+    fn slender_beam_tends_to_euler_bernoulli() {
+        let (length, elements) = (100.0, 20);
+        let (k, m) = assemble_line(DVec3::ZERO, DVec3::X * length, DVec3::Y, elements);
+        let (values, phi) = constrained_modes(&k, &m, &pinned_end_dofs(elements, true));
+        let (s, material) = (rail_section(), Material::default());
+        for (name, family, i) in [("vertical", VERTICAL, s.i_vertical), ("lateral", LATERAL, s.i_lateral)] {
+            let fe = family_frequencies(&values, &phi, &m, family);
+            for n in 1..=5 {
+                let eb = euler_bernoulli_simply_supported_frequency(n, length, i, s.area, &material);
+                let err = relative_error(fe[n - 1], eb);
+                println!(
+                    "EB {name} n={n}: FE {:.4} Hz, EB {:.4} Hz, error {:+.4} %",
+                    fe[n - 1] / (2.0 * PI),
+                    eb / (2.0 * PI),
+                    100.0 * err
+                );
+                assert!(err.abs() < 5e-3, "{name} mode {n}: FE {} vs Euler–Bernoulli {eb}", fe[n - 1]);
+            }
+        }
+    }
+
+    /// The 1.5 m beam rotated to a skew axis, with its lateral axis rotated
+    /// alike and given a component along the beam (which must be discarded),
+    /// has the same spectrum as the beam along x. Ends pinned in all three
+    /// translations (an orientation-free restraint), so one rigid twist remains.
+    #[test]
+    fn spectrum_is_invariant_under_rotation() {
+        let (length, elements) = (1.5, 12);
+        let q = DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 1.1);
+        let origin = DVec3::new(2.0, -1.0, 0.5);
+        let (k0, m0) = assemble_line(DVec3::ZERO, DVec3::X * length, DVec3::Y, elements);
+        let lateral = q * DVec3::new(0.4, 1.0, 0.0);
+        let (k1, m1) = assemble_line(origin, origin + q * (DVec3::X * length), lateral, elements);
+        let fixed = pinned_end_dofs(elements, false);
+        let (aligned, _) = constrained_modes(&k0, &m0, &fixed);
+        let (skew, _) = constrained_modes(&k1, &m1, &fixed);
+        let largest = aligned[aligned.len() - 1];
+        assert!(aligned[0].abs() < 1e-12 * largest && skew[0].abs() < 1e-12 * largest, "rigid twist expected");
+        let mut worst: f64 = 0.0;
+        for (a, s) in aligned.iter().zip(&skew).skip(1).take(30) {
+            let err = relative_error(s.sqrt(), a.sqrt()).abs();
+            worst = worst.max(err);
+            assert!(err < 1e-8, "skew {} vs aligned {}", s.sqrt(), a.sqrt());
+        }
+        println!("rotation invariance: worst relative frequency difference over 30 modes {worst:.2e}");
+    }
+
+    /// One element fixed at `a`, loaded at `b` along its local axes (lateral
+    /// axis canted 1/40 like the rails and not orthogonal to the element):
+    /// the exact-stiffness element must reproduce the closed-form Timoshenko
+    /// cantilever, δ = P L³/(3 E I) + P L/(κ G A), θ = P L²/(2 E I), and the
+    /// rod results P L/(E A), T L/(G J), each along the right global direction.
+    #[test]
+    fn canted_cantilever_matches_closed_form() {
+        let (a, b) = (DVec3::new(1.0, 2.0, 3.0), DVec3::new(1.9, 2.6, 2.8));
+        let cant = (1.0f64 / 40.0).atan();
+        let x = (b - a).normalize();
+        let lateral_input = DQuat::from_axis_angle(x, cant) * x.any_orthonormal_vector() + 0.3 * x;
+        let (s, material) = (rail_section(), Material::default());
+        let el = timoshenko_element(a, b, lateral_input, &s, &material).unwrap();
+        let (length, [ex, ey, ez]) = local_frame(a, b, lateral_input).unwrap();
+        let (e, g) = (material.youngs_modulus, material.shear_modulus());
+
+        let free = Mat::from_fn(6, 6, |i, j| el.stiffness[(6 + i, 6 + j)]);
+        let llt = free.llt(Side::Lower).unwrap();
+        let tip = |force: DVec3, moment: DVec3| {
+            let f = Mat::from_fn(6, 1, |i, _| if i < 3 { force[i] } else { moment[i - 3] });
+            let u = llt.solve(&f);
+            (DVec3::new(u[(0, 0)], u[(1, 0)], u[(2, 0)]), DVec3::new(u[(3, 0)], u[(4, 0)], u[(5, 0)]))
+        };
+        let p = 1.0e4;
+        let cases = [
+            // (load, moment, expected tip displacement, expected tip rotation)
+            (
+                ez * p,
+                DVec3::ZERO,
+                ez * (p * length.powi(3) / (3.0 * e * s.i_vertical)
+                    + p * length / (s.shear_coefficient_vertical * g * s.area)),
+                -ey * (p * length * length / (2.0 * e * s.i_vertical)),
+            ),
+            (
+                ey * p,
+                DVec3::ZERO,
+                ey * (p * length.powi(3) / (3.0 * e * s.i_lateral)
+                    + p * length / (s.shear_coefficient_lateral * g * s.area)),
+                ez * (p * length * length / (2.0 * e * s.i_lateral)),
+            ),
+            (ex * p, DVec3::ZERO, ex * (p * length / (e * s.area)), DVec3::ZERO),
+            (DVec3::ZERO, ex * p, DVec3::ZERO, ex * (p * length / (g * s.torsion_constant))),
+        ];
+        for (force, moment, expect_u, expect_theta) in cases {
+            let (u, theta) = tip(force, moment);
+            // One length scale for both: rotations enter as θ L.
+            let scale = expect_u.length() + expect_theta.length() * length;
+            assert!((u - expect_u).length() < 1e-10 * scale, "displacement {u} vs {expect_u}");
+            assert!((theta - expect_theta).length() * length < 1e-10 * scale, "rotation {theta} vs {expect_theta}");
+        }
+    }
+
+    /// A free skew element: exactly six zero-energy modes (K r = 0 for the
+    /// three rigid translations and three rigid rotations, rank 6), and the
+    /// mass matrix carries ρ A L in every translation and ρ I_p L in the twist.
+    #[test]
+    fn free_element_has_six_rigid_modes_and_correct_mass() {
+        let (a, b) = (DVec3::new(0.2, -0.4, 1.0), DVec3::new(0.9, 0.1, 0.3));
+        let (s, material) = (rail_section(), Material::default());
+        let el = timoshenko_element(a, b, DVec3::new(0.0, 0.3, 1.0), &s, &material).unwrap();
+        let length = (b - a).length();
+
+        let values = el.stiffness.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        let largest = values[ELEMENT_DOFS - 1];
+        let zeros = values.iter().filter(|v| v.abs() < 1e-11 * largest).count();
+        println!("free element: smallest |λ| non-rigid / λmax = {:.2e}", values[6] / largest);
+        assert_eq!(zeros, 6, "stiffness eigenvalues {values:?}");
+
+        let rigid = |translation: DVec3, rotation: DVec3| {
+            Mat::from_fn(ELEMENT_DOFS, 1, |i, _| {
+                let node = if i < NODE_DOFS { a } else { b };
+                let u = translation + rotation.cross(node - a);
+                if i % NODE_DOFS < 3 {
+                    u[i % 3]
+                } else {
+                    rotation[i % 3]
+                }
+            })
+        };
+        let norm_k = el.stiffness.norm_l2();
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            for r in [rigid(axis, DVec3::ZERO), rigid(DVec3::ZERO, axis)] {
+                let residual = (&el.stiffness * &r).norm_l2();
+                assert!(residual < 1e-12 * norm_k * r.norm_l2(), "K r = {residual} for rigid mode {r:?}");
+            }
+            let r = rigid(axis, DVec3::ZERO);
+            let mass = (r.transpose() * &el.mass * &r)[(0, 0)];
+            let expect = material.density * s.area * length;
+            assert!((mass - expect).abs() < 1e-12 * expect, "translational mass {mass} vs ρAL {expect}");
+        }
+        let twist = rigid(DVec3::ZERO, (b - a) / length);
+        let twist_inertia = (twist.transpose() * &el.mass * &twist)[(0, 0)];
+        let expect = material.density * s.polar_inertia * length;
+        assert!((twist_inertia - expect).abs() < 1e-12 * expect, "twist inertia {twist_inertia} vs ρ I_p L {expect}");
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let (s, material) = (rail_section(), Material::default());
+        let (a, b) = (DVec3::ZERO, DVec3::X);
+        assert_eq!(timoshenko_element(a, a, DVec3::Y, &s, &material).unwrap_err(), BeamError::ZeroLength(a));
+        assert!(matches!(
+            timoshenko_element(a, DVec3::new(f64::NAN, 0.0, 0.0), DVec3::Y, &s, &material),
+            Err(BeamError::NonFiniteNode { .. })
+        ));
+        for lateral in [DVec3::X * -2.0, DVec3::ZERO, DVec3::new(1.0, 1e-9, 0.0), DVec3::new(0.0, f64::INFINITY, 0.0)] {
+            assert!(
+                matches!(timoshenko_element(a, b, lateral, &s, &material), Err(BeamError::LateralAxisParallel { .. })),
+                "lateral {lateral}"
+            );
+        }
+        let bad_area = BeamSection { area: -1.0, ..s };
+        assert_eq!(
+            timoshenko_element(a, b, DVec3::Y, &bad_area, &material).unwrap_err(),
+            BeamError::InvalidProperty { name: "area", value: -1.0 }
+        );
+        let nan_kappa = BeamSection { shear_coefficient_lateral: f64::NAN, ..s };
+        assert!(matches!(
+            timoshenko_element(a, b, DVec3::Y, &nan_kappa, &material),
+            Err(BeamError::InvalidProperty { name: "shear_coefficient_lateral", .. })
+        ));
+        let no_density = Material { density: 0.0, ..material };
+        assert!(matches!(
+            timoshenko_element(a, b, DVec3::Y, &s, &no_density),
+            Err(BeamError::InvalidProperty { name: "density", .. })
+        ));
+    }
+}

@@ -1,0 +1,550 @@
+//! Craig–Bampton reduction (fixed-interface component mode synthesis) of one component of a
+//! sparse symmetric pencil, the substructuring that ABAQUS's AMS eigensolver generalises.
+//!
+//! The caller names the interior I (DOFs of the component); every other DOF is retained, and
+//! the boundary B is the retained DOFs with a K or M entry to the interior, whether they belong
+//! to the component or not. The interior is represented by its fixed-interface modes Φ_I
+//! (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff above the system's), completed by the
+//! residual-flexibility Ritz vectors of the boundary's inertia loads M_II Ψ (an "enhanced"
+//! Craig–Bampton: on the curved model they took the frequency error below 1200 Hz at an interior
+//! cutoff of twice the system's from 7.3e-5 to 1.4e-7), and by the static constraint modes
+//! Ψ = −K_II⁻¹ K_IB; every retained DOF stays as it is:
+//!
+//! ```text
+//! u_I = Φ_I q + Ψ u_B,   u_R = u_R   (R: every DOF outside I, B among them)
+//! ```
+//!
+//! The reduced pencil Tᵀ K T, Tᵀ M T is sparse again (Ω_I² on the modal block, the boundary's
+//! dense Guyan block, the modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB)), so the spectrum
+//! slicing solver takes it as it takes the full one, at a fraction of the factorisation cost when
+//! the component is a meshed solid. The smaller the boundary, the cheaper the constraint modes
+//! and corrections (one column each): a component joined to the rest through a few tie
+//! constraints has a boundary of just the other side's tied DOFs. Why it is accurate: with all
+//! interior modes kept T spans the whole space and the reduction is exact; truncated, the
+//! reduced eigenvalues are Rayleigh–Ritz upper bounds that converge as the interior cutoff rises,
+//! and loads on retained DOFs have their exact static responses in the span of T (constraint
+//! modes).
+
+use std::time::Instant;
+
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, MatRef, Par};
+
+use super::dense::{generalized_symmetric, symmetric_part};
+use super::ldlt::ShiftInverter;
+use super::pencil::Pencil;
+use super::residual::ritz_completion;
+use super::slicing::{modes_below_with_report, LanczosOptions, NormalModes, SolveReport};
+use super::EigenError;
+
+/// Interiors up to this size are solved densely (block Lanczos needs n well above its basis).
+const DENSE_INTERIOR: usize = 400;
+
+/// A pencil reduced by [`CraigBampton::new`], with the map back to the full DOFs.
+pub struct CraigBampton {
+    /// Full index of each retained DOF: the reduced pencil's first DOFs, in this order.
+    retained: Vec<usize>,
+    /// Full index of each interior DOF (the rows of Φ_I and Ψ).
+    interior: Vec<usize>,
+    /// Position in `retained` of each boundary DOF (the columns of Ψ).
+    boundary: Vec<usize>,
+    /// Where each full DOF went.
+    slot: Vec<Slot>,
+    /// The interior's basis, M_II-orthonormal and diagonalising K_II: its fixed-interface modes,
+    /// then the static corrections' Ritz vectors. The reduced pencil's last DOFs.
+    pub interior_modes: NormalModes,
+    /// How many of `interior_modes` are fixed-interface modes.
+    pub fixed_interface_modes: usize,
+    /// Ψ = −K_II⁻¹ K_IB, interior × boundary.
+    constraint_modes: Mat<f64>,
+    /// Tᵀ K T and Tᵀ M T on [retained DOFs, modal coordinates].
+    pub stiffness: SparseColMat<usize, f64>,
+    pub mass: SparseColMat<usize, f64>,
+    /// The interior eigen solve.
+    pub report: SolveReport,
+    /// Wall seconds of the reduction's steps.
+    pub seconds: ReductionSeconds,
+}
+
+/// Where a full DOF lives in the reduction.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    /// Position in the retained DOFs.
+    Retained(usize),
+    /// Position in the interior (a row of Φ_I and Ψ).
+    Interior(usize),
+}
+
+/// Where [`CraigBampton::new`]'s time went, wall seconds.
+#[derive(Clone, Debug, Default)]
+pub struct ReductionSeconds {
+    /// Finding the interior and boundary, extracting the interior blocks.
+    pub split: f64,
+    /// The interior modes and, beside them, the constraint modes and static corrections.
+    pub interior: f64,
+    /// The static corrections' Ritz vectors.
+    pub completion: f64,
+    /// The reduced pencil's blocks and assembly.
+    pub assembly: f64,
+}
+
+impl CraigBampton {
+    /// Reduces the DOFs with `is_interior[d]` to the interior modes with ω² ≤
+    /// `interior_lambda_max` and the constraint modes of the boundary they touch. The static
+    /// responses of the interior to the columns of `loads` (interior rows) join the corrections,
+    /// so that a later static solve of the reduced pencil under those loads is exact. `on_slice`
+    /// reports the interior solve's progress.
+    pub fn new(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        is_interior: &[bool],
+        loads: MatRef<'_, f64>,
+        interior_lambda_max: f64,
+        options: &LanczosOptions,
+        on_slice: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, EigenError> {
+        let mut clock = Instant::now();
+        let mut seconds = ReductionSeconds::default();
+        let lap = |clock: &mut Instant| std::mem::replace(clock, Instant::now()).elapsed().as_secs_f64();
+        let n = k.nrows();
+        if k.ncols() != n || m.nrows() != n || m.ncols() != n {
+            return Err(EigenError::Dimension(format!("K is {}x{}, M is {}x{}", n, k.ncols(), m.nrows(), m.ncols())));
+        }
+        if is_interior.len() != n || loads.nrows() != n {
+            return Err(EigenError::Dimension(format!(
+                "an interior mask of {} and loads of {} rows for {n} DOFs",
+                is_interior.len(),
+                loads.nrows()
+            )));
+        }
+        let pattern = |j: usize| k.row_idx_of_col_raw(j).iter().chain(m.row_idx_of_col_raw(j));
+        let interior: Vec<usize> = (0..n).filter(|&d| is_interior[d]).collect();
+        let retained: Vec<usize> = (0..n).filter(|&d| !is_interior[d]).collect();
+        if interior.is_empty() {
+            return Err(EigenError::InvalidInput("the component has no interior DOFs to reduce".into()));
+        }
+        let mut position = vec![usize::MAX; n];
+        for list in [&interior, &retained] {
+            for (p, &d) in list.iter().enumerate() {
+                position[d] = p;
+            }
+        }
+        let boundary: Vec<usize> =
+            (0..retained.len()).filter(|&r| pattern(retained[r]).any(|&i| is_interior[i])).collect();
+
+        let block = |a: &SparseColMat<usize, f64>| {
+            let mut entries = Vec::new();
+            for &j in &interior {
+                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    if is_interior[i] {
+                        entries.push(Triplet::new(position[i], position[j], v));
+                    }
+                }
+            }
+            SparseColMat::try_new_from_triplets(interior.len(), interior.len(), &entries)
+                .map_err(|e| EigenError::InvalidInput(format!("interior block: {e:?}")))
+        };
+        let (k_ii, m_ii) = (block(k)?, block(m)?);
+        let interior_pencil = Pencil::new(&k_ii, &m_ii)?;
+        // The entries of boundary DOF c's column of `a` in interior rows: K_IB, M_IB.
+        let coupling = |a: &'_ SparseColMat<usize, f64>, c: usize| {
+            let j = retained[boundary[c]];
+            let rows = a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j));
+            rows.filter(|(&i, _)| is_interior[i]).map(|(&i, &v)| (position[i], v)).collect::<Vec<_>>()
+        };
+        let (k_ib, m_ib): (Vec<_>, Vec<_>) = (0..boundary.len()).map(|c| (coupling(k, c), coupling(m, c))).unzip();
+
+        seconds.split = lap(&mut clock);
+        // The interior's modes and its static solves are independent: one core each. On threads
+        // of their own, not rayon's: the Lanczos slices wait on threads of theirs, and a rayon
+        // worker blocked in such a wait cannot run the jobs faer hands the pool meanwhile (two
+        // reductions at once, one per worker, deadlocked the pool).
+        let (solved, statics) = std::thread::scope(|scope| {
+            let statics = scope.spawn(|| {
+                let interior_loads = Mat::from_fn(interior.len(), loads.ncols(), |p, c| loads[(interior[p], c)]);
+                static_modes(&interior_pencil, &k_ib, interior_loads)
+            });
+            let solved = if interior.len() <= DENSE_INTERIOR {
+                let report = SolveReport { dofs: interior.len(), ..Default::default() };
+                dense_modes_below(&k_ii, &m_ii, interior_lambda_max).map(|modes| (modes, report))
+            } else {
+                modes_below_with_report(&k_ii, &m_ii, interior_lambda_max, options, on_slice)
+            };
+            (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+        });
+        let (interior_modes, report) = solved?;
+        let StaticModes { psi, m_psi, corrections } = statics?;
+        seconds.interior = lap(&mut clock);
+        let extra = ritz_completion(&interior_pencil, &interior_modes, corrections)?;
+        seconds.completion = lap(&mut clock);
+        let fixed_interface_modes = interior_modes.eigenvalues.len();
+        let mut interior_modes = interior_modes;
+        interior_modes.eigenvalues.extend(&extra.eigenvalues);
+        interior_modes.vectors = faer::concat![[interior_modes.vectors, extra.vectors]];
+
+        // The boundary block of Tᵀ A T adds to A_BB: K_BI Ψ for K (Ψᵀ(K_II Ψ + K_IB) = 0), and
+        // M_BI Ψ + Ψᵀ M_IB + Ψᵀ M_II Ψ for M.
+        let nb = boundary.len();
+        let times_psi = |entries: &[Vec<(usize, f64)>]| {
+            Mat::from_fn(nb, nb, |b, c| entries[b].iter().map(|&(p, v)| v * psi[(p, c)]).sum::<f64>())
+        };
+        let k_bb = symmetric_part(times_psi(&k_ib));
+        let m_bi_psi = times_psi(&m_ib);
+        let m_bb = symmetric_part(&m_bi_psi + m_bi_psi.transpose() + psi.transpose() * &m_psi);
+        // The modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB).
+        let phi = &interior_modes.vectors;
+        let mut m_qb = phi.transpose() * &m_psi;
+        for (c, entries) in m_ib.iter().enumerate() {
+            for &(p, v) in entries {
+                for q in 0..phi.ncols() {
+                    m_qb[(q, c)] += v * phi[(p, q)];
+                }
+            }
+        }
+
+        let (nr, nq) = (retained.len(), interior_modes.eigenvalues.len());
+        let reduced = |a: &SparseColMat<usize, f64>, boundary_terms: &Mat<f64>, modal: &dyn Fn(usize) -> f64| {
+            let mut entries = Vec::new();
+            for (rc, &j) in retained.iter().enumerate() {
+                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    if !is_interior[i] {
+                        entries.push(Triplet::new(position[i], rc, v));
+                    }
+                }
+            }
+            for (c, &rc) in boundary.iter().enumerate() {
+                for (b, &rb) in boundary.iter().enumerate() {
+                    entries.push(Triplet::new(rb, rc, boundary_terms[(b, c)]));
+                }
+            }
+            for q in 0..nq {
+                entries.push(Triplet::new(nr + q, nr + q, modal(q)));
+            }
+            entries
+        };
+        let omega2 = &interior_modes.eigenvalues;
+        let stiffness_entries = reduced(k, &k_bb, &|q| omega2[q]);
+        let mut mass_entries = reduced(m, &m_bb, &|_| 1.0);
+        for (c, &rc) in boundary.iter().enumerate() {
+            for q in 0..nq {
+                mass_entries.push(Triplet::new(nr + q, rc, m_qb[(q, c)]));
+                mass_entries.push(Triplet::new(rc, nr + q, m_qb[(q, c)]));
+            }
+        }
+        // The stiffness coupling Φ_Iᵀ(K_II Ψ + K_IB) is zero by the definition of Ψ; duplicate
+        // triplets (A_BB and its additions) are summed.
+        let assemble = |entries: &[Triplet<usize, usize, f64>]| {
+            SparseColMat::try_new_from_triplets(nr + nq, nr + nq, entries)
+                .map_err(|e| EigenError::InvalidInput(format!("reduced pencil: {e:?}")))
+        };
+        let (stiffness, mass) = (assemble(&stiffness_entries)?, assemble(&mass_entries)?);
+        seconds.assembly = lap(&mut clock);
+        let slot = (0..n)
+            .map(|d| if is_interior[d] { Slot::Interior(position[d]) } else { Slot::Retained(position[d]) })
+            .collect();
+        Ok(CraigBampton {
+            stiffness,
+            mass,
+            slot,
+            seconds,
+            retained,
+            interior,
+            boundary,
+            interior_modes,
+            fixed_interface_modes,
+            constraint_modes: psi,
+            report,
+        })
+    }
+
+    /// Size of the reduced pencil.
+    pub fn dim(&self) -> usize {
+        self.retained.len() + self.interior_modes.eigenvalues.len()
+    }
+
+    /// Number of boundary DOFs (constraint modes).
+    pub fn boundary_len(&self) -> usize {
+        self.boundary.len()
+    }
+
+    /// u = T y: reduced vectors (columns of `y`) on the full DOFs.
+    pub fn expand(&self, y: MatRef<'_, f64>) -> Mat<f64> {
+        let values = self.interior_rows(y, None);
+        let mut u = Mat::zeros(self.slot.len(), y.ncols());
+        for c in 0..y.ncols() {
+            for (r, &d) in self.retained.iter().enumerate() {
+                u[(d, c)] = y[(r, c)];
+            }
+            for (p, &d) in self.interior.iter().enumerate() {
+                u[(d, c)] = values[(p, c)];
+            }
+        }
+        u
+    }
+
+    /// Rows `dofs` (full DOFs) of T y, |dofs| × columns of y: the retained ones copied, the
+    /// interior ones from their rows of Φ_I and Ψ.
+    pub fn expand_rows(&self, y: MatRef<'_, f64>, dofs: &[usize]) -> Mat<f64> {
+        let (at, rows): (Vec<usize>, Vec<usize>) = dofs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &d)| match self.slot[d] {
+                Slot::Interior(p) => Some((i, p)),
+                Slot::Retained(_) => None,
+            })
+            .unzip();
+        let mut out = Mat::from_fn(dofs.len(), y.ncols(), |i, c| match self.slot[dofs[i]] {
+            Slot::Retained(r) => y[(r, c)],
+            Slot::Interior(_) => 0.0,
+        });
+        if !rows.is_empty() {
+            let values = self.interior_rows(y, Some(&rows));
+            for (k, &i) in at.iter().enumerate() {
+                for c in 0..y.ncols() {
+                    out[(i, c)] = values[(k, c)];
+                }
+            }
+        }
+        out
+    }
+
+    /// Φ_I y_q + Ψ y_B on the interior positions `rows` (all of them for None).
+    fn interior_rows(&self, y: MatRef<'_, f64>, rows: Option<&[usize]>) -> Mat<f64> {
+        let nr = self.retained.len();
+        let y_modal = y.subrows(nr, y.nrows() - nr);
+        let y_boundary = Mat::from_fn(self.boundary.len(), y.ncols(), |b, c| y[(self.boundary[b], c)]);
+        let (phi, psi) = (&self.interior_modes.vectors, &self.constraint_modes);
+        match rows {
+            None => phi * y_modal + psi * &y_boundary,
+            Some(rows) => {
+                let phi_rows = Mat::from_fn(rows.len(), phi.ncols(), |i, q| phi[(rows[i], q)]);
+                let psi_rows = Mat::from_fn(rows.len(), psi.ncols(), |i, b| psi[(rows[i], b)]);
+                phi_rows * y_modal + psi_rows * &y_boundary
+            }
+        }
+    }
+
+    /// Tᵀ b: loads (columns of `b`, on the full DOFs) on the reduced DOFs.
+    pub fn project(&self, b: MatRef<'_, f64>) -> Mat<f64> {
+        let b_interior = Mat::from_fn(self.interior.len(), b.ncols(), |p, c| b[(self.interior[p], c)]);
+        let modal = self.interior_modes.vectors.transpose() * &b_interior;
+        let boundary = self.constraint_modes.transpose() * &b_interior;
+        let nr = self.retained.len();
+        let mut out =
+            Mat::from_fn(
+                self.dim(),
+                b.ncols(),
+                |r, c| if r < nr { b[(self.retained[r], c)] } else { modal[(r - nr, c)] },
+            );
+        for (i, &r) in self.boundary.iter().enumerate() {
+            for c in 0..b.ncols() {
+                out[(r, c)] += boundary[(i, c)];
+            }
+        }
+        out
+    }
+}
+
+/// Ψ = −K_II⁻¹ K_IB, M_II Ψ, and the static responses K_II⁻¹ M_II Ψ to the boundary's inertia
+/// loads on the interior (which the truncated modes miss: their Ritz vectors complete the basis),
+/// followed by those to the caller's interior loads.
+struct StaticModes {
+    psi: Mat<f64>,
+    m_psi: Mat<f64>,
+    corrections: Mat<f64>,
+}
+
+/// [`StaticModes`] by one factorisation of K_II (definite: the boundary holds the interior).
+/// `k_ib[c]` holds boundary column c of K_IB as (interior position, value); `loads` are further
+/// interior loads whose responses join the corrections.
+fn static_modes(pencil: &Pencil<'_>, k_ib: &[Vec<(usize, f64)>], loads: Mat<f64>) -> Result<StaticModes, EigenError> {
+    let inverter = ShiftInverter::new(pencil)?;
+    let par = Par::rayon(0);
+    let factor = inverter.factorize(0.0, par)?;
+    if factor.nudged || factor.negative_pivots > 0 {
+        return Err(EigenError::InvalidInput(
+            "the component's interior is not held by its boundary (K_II is not positive definite)".into(),
+        ));
+    }
+    let mut psi = Mat::zeros(pencil.dim(), k_ib.len());
+    for (c, entries) in k_ib.iter().enumerate() {
+        for &(p, v) in entries {
+            psi[(p, c)] = -v;
+        }
+    }
+    factor.solve_in_place(psi.as_mut(), par);
+    let mut m_psi = Mat::zeros(pencil.dim(), k_ib.len());
+    pencil.mul_m(psi.as_ref(), m_psi.as_mut(), par);
+    let mut corrections = faer::concat![[m_psi, loads]];
+    factor.solve_in_place(corrections.as_mut(), par);
+    Ok(StaticModes { psi, m_psi, corrections })
+}
+
+/// The pairs of a small sparse pencil with ω² ≤ `lambda_max`, by the dense solver.
+fn dense_modes_below(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    lambda_max: f64,
+) -> Result<NormalModes, EigenError> {
+    let (values, vectors) = generalized_symmetric(&k.to_dense(), &m.to_dense())?;
+    let kept = values.iter().take_while(|&&v| v <= lambda_max).count();
+    Ok(NormalModes { eigenvalues: values[..kept].to_vec(), vectors: vectors.subcols(0, kept).to_owned() })
+}
+
+impl std::fmt::Display for CraigBampton {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = &self.seconds;
+        writeln!(
+            f,
+            "Craig-Bampton reduction: {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
+            self.interior.len(),
+            self.fixed_interface_modes,
+            self.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            self.interior_modes.eigenvalues.len() - self.fixed_interface_modes,
+            self.boundary.len(),
+            self.dim()
+        )?;
+        writeln!(
+            f,
+            "  split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
+            s.split, s.interior, s.completion, s.assembly
+        )?;
+        write!(f, "interior {}", self.report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::slicing::modes_below;
+    use super::super::test_problems::{chain, ChainEnds};
+    use super::*;
+    use faer::prelude::Solve;
+
+    /// The middle `parts` of `of` equal parts of a chain as the interior (so it has a boundary
+    /// on both sides that holds it).
+    fn middle(n: usize, parts: usize, of: usize) -> Vec<bool> {
+        let (start, end) = ((of - parts) * n / (2 * of), (of + parts) * n / (2 * of));
+        (0..n).map(|i| i >= start && i < end).collect()
+    }
+
+    /// With every interior mode kept, T spans the whole space: the reduced pencil's eigenvalues
+    /// are the chain's closed-form ones, and the expanded vectors are eigenvectors of the full
+    /// pencil, M-orthonormal.
+    #[test]
+    fn complete_interior_basis_reproduces_the_closed_form_chain() {
+        let n = 600;
+        let problem = chain(n, ChainEnds::Fixed);
+        let top = problem.eigenvalues[n - 1];
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let cb = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &middle(n, 1, 3),
+            Mat::zeros(n, 0).as_ref(),
+            2.0 * top,
+            &options,
+            &|_, _| {},
+        )
+        .unwrap();
+        assert_eq!(cb.dim(), n);
+        assert_eq!(cb.boundary_len(), 2);
+        let count = 40;
+        let cutoff = problem.cutoff_keeping(count);
+        let reduced = modes_below(&cb.stiffness, &cb.mass, cutoff, &options).unwrap();
+        assert_eq!(reduced.eigenvalues.len(), count);
+        for (j, &l) in reduced.eigenvalues.iter().enumerate() {
+            assert!(
+                (l - problem.eigenvalue(j)).abs() <= 1e-9 * problem.eigenvalue(j),
+                "mode {j}: {l} vs {}",
+                problem.eigenvalue(j)
+            );
+        }
+        let u = cb.expand(reduced.vectors.as_ref());
+        let (k, m) = (problem.k.to_dense(), problem.m.to_dense());
+        let gram = u.transpose() * &m * &u;
+        assert!((&gram - Mat::<f64>::identity(count, count)).norm_max() < 1e-10);
+        // The slicing solver's own measure, ‖Kφ − ω²Mφ‖ / (‖K‖ ‖φ‖), against its tolerance 1e-8.
+        let k_norm = k.norm_max() * 3.0;
+        for j in 0..count {
+            let r = &k * u.col(j) - &m * u.col(j) * faer::Scale(reduced.eigenvalues[j]);
+            let relative = r.norm_l2() / (k_norm * u.col(j).norm_l2());
+            assert!(relative < 1e-8, "mode {j}: relative residual {relative:e}");
+        }
+    }
+
+    /// Truncated, the reduced eigenvalues are Rayleigh–Ritz upper bounds of the closed-form ones
+    /// (to the solver's tolerance), and their error falls as the interior cutoff rises from 1 to
+    /// 3 times the system's.
+    #[test]
+    fn truncated_interior_basis_gives_upper_bounds_that_converge() {
+        let n = 1500;
+        let problem = chain(n, ChainEnds::Fixed);
+        let count = 60;
+        let cutoff = problem.cutoff_keeping(count);
+        let options = LanczosOptions { modes_per_slice: 40, ..Default::default() };
+        let mut errors = Vec::new();
+        for factor in [1.0, 1.5, 2.0, 3.0] {
+            let cb = CraigBampton::new(
+                &problem.k,
+                &problem.m,
+                &middle(n, 3, 5),
+                Mat::zeros(n, 0).as_ref(),
+                factor * cutoff,
+                &options,
+                &|_, _| {},
+            )
+            .unwrap();
+            assert!(cb.dim() < n);
+            let reduced = modes_below(&cb.stiffness, &cb.mass, cutoff, &options).unwrap();
+            let mut worst = 0.0f64;
+            for (j, &l) in reduced.eigenvalues.iter().enumerate() {
+                let exact = problem.eigenvalue(j);
+                assert!(l >= exact * (1.0 - 1e-9), "mode {j}: {l} below the exact {exact}");
+                worst = worst.max((l - exact) / exact);
+            }
+            errors.push(worst);
+        }
+        // Measured: 3.1e-3, 1.9e-4, 5.3e-5, 8.1e-6.
+        assert!(errors.windows(2).all(|w| w[1] < w[0]), "errors {errors:?}");
+        assert!(errors[3] < 1e-4, "errors {errors:?}");
+    }
+
+    /// Tᵀ b and the reduced pencil agree: the reduced static response to boundary loads, and to
+    /// interior loads handed to the reduction, expanded, is the full static response (constraint
+    /// modes and load corrections carry it exactly).
+    #[test]
+    fn boundary_and_named_loads_have_their_exact_static_response() {
+        let n = 600;
+        let problem = chain(n, ChainEnds::Fixed);
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let interior = middle(n, 1, 3);
+        // A load on the boundary DOF just left of the interior, one on the chain's end, and one
+        // inside the interior that the reduction is told about.
+        let mut b = Mat::zeros(n, 3);
+        b[(n / 3 - 1, 0)] = 1.0;
+        b[(n - 1, 1)] = -2.0;
+        b[(n / 2 + 7, 2)] = 3.0;
+        let named = b.subcols(2, 1);
+        let cb =
+            CraigBampton::new(&problem.k, &problem.m, &interior, named, problem.eigenvalue(3), &options, &|_, _| {})
+                .unwrap();
+        let reduced = cb.stiffness.to_dense().partial_piv_lu().solve(cb.project(b.as_ref()));
+        let u = cb.expand(reduced.as_ref());
+        let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
+        assert!((&u - &exact).norm_max() <= 1e-10 * exact.norm_max());
+        // Without being told, the interior load's response is only approximated.
+        let untold = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &interior,
+            Mat::zeros(n, 0).as_ref(),
+            problem.eigenvalue(3),
+            &options,
+            &|_, _| {},
+        )
+        .unwrap();
+        let reduced = untold.stiffness.to_dense().partial_piv_lu().solve(untold.project(named));
+        let error = (untold.expand(reduced.as_ref()) - exact.subcols(2, 1)).norm_max();
+        assert!(error > 1e-6 * exact.subcols(2, 1).norm_max(), "error {error:e}");
+    }
+}

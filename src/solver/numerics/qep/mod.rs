@@ -1,0 +1,64 @@
+//! The quadratic eigenvalue problem (M λ² + C λ + K) φ = 0 of a projected friction pencil, with the
+//! checks every solver of it applies: the eigenvalues against the traces of the linearisation and each
+//! returned pair by its backward error.
+//!
+//! - [`dense`]: any pencil, by faer's QR of the balanced linearisation (M⁻¹K without damping, the
+//!   companion form with it).
+//! - [`secular`]: a pencil that is diagonal plus low rank (no dampers), by the roots of its secular
+//!   equation.
+pub mod dense;
+pub mod secular;
+
+use faer::{c64, Mat};
+
+pub use dense::{quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector};
+pub use secular::LowRankPencil;
+
+/// The projected quadratic eigenproblem (M λ² + C λ + K) φ = 0.
+pub struct QuadraticPencil {
+    pub mass: Mat<f64>,
+    pub damping: Mat<f64>,
+    pub stiffness: Mat<f64>,
+}
+
+/// Why a quadratic eigen solve could not deliver its result.
+#[derive(Debug, thiserror::Error)]
+pub enum QepError {
+    #[error("the projected M, C and K must be square and of one size")]
+    Shape,
+    #[error("the projected pencil has non-finite entries")]
+    NonFinite,
+    #[error("the projected mass matrix is singular (friction coefficient too large for this contact geometry?)")]
+    SingularMass,
+    #[error("eigen solve did not converge: {0}")]
+    NotConverged(String),
+}
+
+/// Relative backward error ‖P(λ)η‖ / ((|λ|²‖M‖ + |λ|‖C‖ + ‖K‖) ‖η‖) above
+/// which a computed eigenpair is rejected. A backward-stable dense solve of
+/// the balanced linearisation gives ~1e-13; this flags a wrong pair, not
+/// round-off.
+pub const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative mismatch of Σλ and Σλ² against tr A and tr A² above which the
+/// computed spectrum is rejected (see `check_spectrum`).
+const TRACE_TOLERANCE: f64 = 1e-8;
+
+/// Σλ against `trace` and Σλ² against `trace2`, relative to Σ|λ| and
+/// max(Σ|λ|², `trace2_scale`) (the size of the terms of tr A²).
+pub fn check_traces(trace: f64, trace2: f64, trace2_scale: f64, values: &[c64]) -> Result<(), QepError> {
+    let sum: c64 = values.iter().sum();
+    let sum2: c64 = values.iter().map(|l| l * l).sum();
+    let scale: f64 = values.iter().map(|l| l.norm()).sum();
+    let scale2: f64 = values.iter().map(|l| l.norm_sqr()).sum::<f64>().max(trace2_scale);
+    let (miss, miss2) = ((sum - trace).norm(), (sum2 - trace2).norm());
+    if !(miss <= TRACE_TOLERANCE * scale && miss2 <= TRACE_TOLERANCE * scale2) {
+        return Err(QepError::NotConverged(format!(
+            "eigen solve: {} eigenvalues miss the trace by {:.1e} and the trace of the square by {:.1e} (relative)",
+            values.len(),
+            miss / scale.max(f64::MIN_POSITIVE),
+            miss2 / scale2.max(f64::MIN_POSITIVE)
+        )));
+    }
+    Ok(())
+}
