@@ -2,18 +2,24 @@
 //! sliders that re-solve on a solver thread while the mode keeps animating,
 //! the mode table, the stability map and a μ sweep.
 //!
-//! Data flow: [`app::ViewerApp`] edits a scenario and submits it to the
-//! [`solver_thread::SolverThread`]s of [`live`] (solve, shape, sweep); replies
-//! come back tagged with their request, and [`view3d::ModeView`] draws the
-//! selected mode off-screen into a texture that egui shows.
+//! Data flow: the panels (`panels/`) read a `Session` and return actions;
+//! [`app::ViewerApp`] applies them, and the session submits the edited
+//! scenario to the [`solver_thread::SolverThread`]s of [`live`] (solve, shape,
+//! sweep); replies come back tagged with their request, and
+//! [`view3d::ModeView`] draws the selected mode off-screen into a texture that
+//! egui shows.
+mod action;
 pub mod app;
+mod benchmark;
 mod file_dialog;
 pub mod live;
+mod panels;
+mod session;
 pub mod solver_thread;
-mod teaching;
 pub mod view3d;
 
-pub use app::{Benchmark, ViewerApp, ViewerOptions};
+pub use app::{ViewerApp, ViewerOptions};
+pub use benchmark::Benchmark;
 
 /// Opens the viewer window; returns when it is closed. Without a display it
 /// fails at once with a pointer to the headless commands.
@@ -48,6 +54,23 @@ pub fn run(options: ViewerOptions) -> Result<(), String> {
         (None, Err(e)) => Err(format!("cannot open the viewer window: {e}. {HEADLESS}")),
         (None, Ok(())) => Ok(()),
     }
+}
+
+/// Repaints the window from another thread (a solver reply, a dialog answer).
+fn wake(ctx: &eframe::egui::Context) -> impl Fn() + Send + 'static {
+    let ctx = ctx.clone();
+    move || ctx.request_repaint()
+}
+
+/// The median of `values`, `None` if there are none: frame rates from frame
+/// times.
+fn median(values: &[f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
 }
 
 /// Where a user without a window goes instead.

@@ -1,4 +1,4 @@
-//! The teaching preset: the two-degree-of-freedom friction model of
+//! The teaching panel: the two-degree-of-freedom friction model of
 //! [`crate::solver::analysis::two_dof`], its two frequencies merging into a pair of
 //! modes, one growing and one decaying, as μ passes μ_c, next to the full
 //! model's most negative ζ against μ, stacked beside the 3D view.
@@ -7,17 +7,40 @@ use eframe::egui;
 use egui_plot::{Corner, HLine, Legend, Line, Plot, PlotPoints, VLine};
 
 use crate::solver::analysis::two_dof::TwoDofModel;
+use crate::viewer::session::{Session, SessionAction};
 
 /// What a plot reads off an eigenvalue λ: its frequency or its growth rate.
 type EigenvaluePart = fn(faer::c64) -> f64;
 
 const VIEWER_MU: egui::Color32 = egui::Color32::from_rgb(230, 120, 0);
 
+/// The 2-DOF model beside the full model's most negative ζ from the μ
+/// sweep; the panel's μ slider drives the full model too.
+pub fn ui(ui: &mut egui::Ui, session: &Session) -> Vec<SessionAction> {
+    let full: Vec<[f64; 2]> = session
+        .sweep
+        .iter()
+        .flatten()
+        .filter_map(|p| p.eigenvalues.iter().map(|e| e.damping_ratio).min_by(f64::total_cmp).map(|z| [p.mu, z]))
+        .collect();
+    let mut mu = session.edit.friction.mu;
+    let editable = !session.edit.friction.velocity.enabled;
+    let changed = models(ui, &mut mu, editable, &full, session.zeta);
+    let mut actions = Vec::new();
+    if mu != session.edit.friction.mu {
+        actions.push(SessionAction::Mu(mu));
+    }
+    if changed {
+        actions.push(SessionAction::Resolve);
+    }
+    actions
+}
+
 /// Draws f and Re λ of the 2-DOF model against μ, with μ_c, and the full
 /// model's most negative ζ at each μ of `full_model` ([μ, ζ] points, the
 /// viewer's μ sweep). A slider edits `mu` when `editable` (the friction–
 /// velocity law off); returns whether it changed.
-pub fn ui(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2]], zeta: f64) -> bool {
+fn models(ui: &mut egui::Ui, mu: &mut f64, editable: bool, full_model: &[[f64; 2]], zeta: f64) -> bool {
     let model = TwoDofModel::CLASSROOM;
     let mu_c = model.flutter_threshold();
     let changed = ui

@@ -1,0 +1,89 @@
+//! The plots below the 3D view: the stability map of the solution shown (a
+//! click on a point shows that mode) and ζ of every mode against μ from the
+//! background sweep.
+
+use eframe::egui;
+use egui_plot::{HLine, Legend, Plot, PlotPoints, Points, VLine};
+
+use crate::viewer::session::{Session, SessionAction};
+
+pub fn ui(ui: &mut egui::Ui, session: &Session) -> Option<SessionAction> {
+    let sol = session.current()?;
+    let eigenvalues = &sol.solution.eigenvalues;
+    let (mu, band) = (sol.parameters.mu, sol.solution.band);
+    let zeta = session.zeta;
+    let mut pick = None;
+    let height = ui.available_height().max(160.0);
+    ui.columns(2, |cols| {
+        cols[0].label(format!(
+            "Stability map: ζ against f, {} modes in {:.0}–{:.0} Hz",
+            eigenvalues.len(),
+            band.low(),
+            band.high()
+        ));
+        let points: Vec<[f64; 2]> = eigenvalues.iter().map(|e| [e.frequency_hz, e.damping_ratio]).collect();
+        let response = Plot::new("stability map")
+            .height(height - 24.0)
+            .x_axis_label("f [Hz]")
+            .y_axis_label("ζ")
+            .legend(Legend::default())
+            .show(&mut cols[0], |p| {
+                let (unstable, stable): (Vec<[f64; 2]>, Vec<[f64; 2]>) = points.iter().partition(|q| q[1] < zeta);
+                p.points(Points::new("stable", PlotPoints::from(stable)).radius(2.5).color(egui::Color32::GRAY));
+                p.points(
+                    Points::new("unstable", PlotPoints::from(unstable))
+                        .radius(3.5)
+                        .color(egui::Color32::from_rgb(220, 50, 40)),
+                );
+                if let Some(e) = session.selected.and_then(|i| eigenvalues.get(i)) {
+                    p.points(
+                        Points::new("selected", PlotPoints::from(vec![[e.frequency_hz, e.damping_ratio]]))
+                            .radius(6.0)
+                            .filled(false)
+                            .color(egui::Color32::from_rgb(230, 120, 0)),
+                    );
+                }
+                p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
+                let clicked = p.response().clicked();
+                let pointer = p.response().interact_pointer_pos().or(p.response().hover_pos());
+                (
+                    clicked,
+                    pointer.map(|pos| {
+                        points
+                            .iter()
+                            .map(|q| p.screen_from_plot(egui_plot::PlotPoint::new(q[0], q[1])).distance(pos))
+                            .collect::<Vec<f32>>()
+                    }),
+                )
+            });
+        if let (true, Some(distances)) = response.inner {
+            pick = distances
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| **d < 12.0)
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, _)| i);
+        }
+        match &session.sweep {
+            None => {
+                cols[1].label("μ sweep: computing in the background…");
+            }
+            Some(points) => {
+                cols[1].label("μ sweep: ζ of every mode in the band against μ");
+                let series: Vec<[f64; 2]> =
+                    points.iter().flat_map(|p| p.eigenvalues.iter().map(move |e| [p.mu, e.damping_ratio])).collect();
+                Plot::new("mu sweep")
+                    .height(height - 24.0)
+                    .x_axis_label("μ")
+                    .y_axis_label("ζ")
+                    .legend(Legend::default())
+                    .show(&mut cols[1], |p| {
+                        p.points(Points::new("modes", PlotPoints::from(series)).radius(1.5));
+                        p.hline(HLine::new(format!("ζ = {zeta}"), zeta).color(egui::Color32::from_rgb(200, 40, 30)));
+                        p.vline(VLine::new(format!("μ = {mu:.3}"), mu).color(egui::Color32::from_rgb(230, 120, 0)));
+                    });
+            }
+        }
+    });
+    pick.map(SessionAction::Select)
+}

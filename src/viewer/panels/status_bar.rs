@@ -1,0 +1,75 @@
+//! The status bar: what the solver is doing, the solution and the mode
+//! shown, the frame rate, the newest error, and the last note (an export's
+//! result, a dialog that was cancelled).
+
+use eframe::egui;
+
+use crate::viewer::session::Session;
+
+#[derive(Default)]
+pub struct StatusBar {
+    note: Option<String>,
+}
+
+impl StatusBar {
+    /// Shows `note` in place of the last one.
+    pub fn note(&mut self, note: String) {
+        self.note = Some(note);
+    }
+
+    pub fn ui(&self, ui: &mut egui::Ui, session: &Session, fps: Option<f64>, error: Option<String>) {
+        ui.horizontal_wrapped(|ui| {
+            let progress = session.solves.progress();
+            match progress.running {
+                Some((_, elapsed)) => {
+                    ui.spinner();
+                    ui.label(format!("solving: {} ({:.1} s)", progress.stage, elapsed.as_secs_f64()));
+                }
+                None if !session.unanswered() => {
+                    if let (Some(e), Some(l)) = (session.solution.elapsed, session.latency) {
+                        ui.label(format!("done in {} ms (μ change to table: {} ms)", e.as_millis(), l.as_millis()));
+                    }
+                }
+                None => {
+                    ui.spinner();
+                    ui.label("queued");
+                }
+            }
+            if let Some(sol) = session.current() {
+                ui.separator();
+                ui.label(format!(
+                    "{}: μ {:.3}, {} modes, {} unstable",
+                    sol.scenario.name,
+                    sol.parameters.mu,
+                    sol.solution.eigenvalues.len(),
+                    sol.solution.eigenvalues.iter().filter(|e| e.damping_ratio < session.zeta).count()
+                ));
+            }
+            if let Some(mode) = &session.shape {
+                let [h, l, w] = mode.location.to_array();
+                ui.separator();
+                ui.label(format!(
+                    "shown: {:.2} Hz, ζ {:+.5}, λ {:.1} mm; energy high rail {:.0} %, low rail {:.0} %, wheelset {:.0} %",
+                    mode.eigenvalue.frequency_hz,
+                    mode.eigenvalue.damping_ratio,
+                    mode.eigenvalue.wavelength * 1e3,
+                    h * 100.0,
+                    l * 100.0,
+                    w * 100.0
+                ));
+            }
+            if let Some(fps) = fps {
+                ui.separator();
+                ui.label(format!("{fps:.0} fps"));
+            }
+            if let Some(e) = error {
+                ui.separator();
+                ui.colored_label(egui::Color32::from_rgb(200, 40, 30), e);
+            }
+            if let Some(note) = &self.note {
+                ui.separator();
+                ui.label(note);
+            }
+        });
+    }
+}
