@@ -13,6 +13,7 @@ use crate::solver::analysis::AnalysisError;
 use crate::solver::model::constraints::ConstraintError;
 use crate::solver::model::ModelError;
 use crate::solver::scenario::ScenarioError;
+use crate::study::paper::PaperError;
 use crate::study::plan::PlanError;
 use crate::study::plot::PlotError;
 use crate::study::table::TableError;
@@ -53,6 +54,8 @@ pub enum CliError {
     Plot(#[from] PlotError),
     #[error(transparent)]
     Table(#[from] TableError),
+    #[error(transparent)]
+    Paper(#[from] PaperError),
 }
 
 impl CliError {

@@ -21,6 +21,8 @@ pub enum Command {
     View(view::ViewArgs),
     /// Normal modes of the tied, frictionless wheelset-track system (the paper's step 3).
     Modes(modes::ModesArgs),
+    /// The static step alone: normal forces and roll residual over μ, and the μ that closes the balance.
+    Statics(statics::StaticsArgs),
     /// Complex eigenvalues with friction coupling (the paper's step 4), unstable modes first.
     Solve(solve::SolveArgs),
     /// The value of a parameter (μ by default) at which the first mode in the band becomes unstable (bisection).
@@ -33,6 +35,8 @@ pub enum Command {
     ExportInp(export_inp::ExportInpArgs),
     /// Write the mesh and the complex modes as ParaView files (VTU + PVD).
     ExportVtu(export_vtu::ExportVtuArgs),
+    /// The complex step's costs side by side: undamped and damped μ re-solves, the dense QR, a damper change, sweep steps.
+    Bench(bench::BenchArgs),
     /// Solve every combination of the varied parameters; CSV table and plots.
     Sweep(sweep::SweepArgs),
     /// Join the CSV tables of sweep shards into one.
@@ -87,6 +91,7 @@ macro_rules! say {
     }};
 }
 
+mod bench;
 mod error;
 mod export;
 mod export_inp;
@@ -95,6 +100,7 @@ mod merge;
 mod modes;
 mod paper;
 mod solve;
+mod statics;
 mod sweep;
 mod threshold;
 mod view;
@@ -105,6 +111,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::View(args) => view::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Solve(args) => solve::run(&args),
+        Command::Statics(args) => statics::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Threshold(args) => threshold::run(&args),
         Command::Paper(args) => paper::run(&args),
         Command::Export(args) => export::run(&args),

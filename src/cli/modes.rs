@@ -11,7 +11,7 @@ use crate::export::export_matrices;
 use crate::output::{check_writable, write_atomic};
 use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::analysis::timings::Timings;
-use crate::solver::model::statics::StaticContactForces;
+use crate::solver::model::statics::{JournalLoads, StaticContactForces};
 use crate::solver::model::{Model, ModelCounts};
 use crate::solver::scenario::Scenario;
 
@@ -46,7 +46,8 @@ struct ModeRow {
 struct ModesReport<'a> {
     scenario: &'a str,
     counts: ModelCounts,
-    statics: StaticContactForces,
+    /// At the scenario's μ; null when the static step has no solution there.
+    statics: Option<StaticContactForces>,
     cutoff_hz: f64,
     modes: &'a [ModeRow],
 }
@@ -59,8 +60,14 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
     let model = timings.time("assembly", || Model::build(&scenario))?;
     print_model(&model);
+    let statics = model.static_problem.solve(scenario.friction_at_slip().mu, &JournalLoads::from_scenario(&scenario));
+    match &statics {
+        Ok(forces) => print_statics(forces),
+        Err(e) => say!("{e}"),
+    }
+    let statics = statics.ok();
     if let Some(dir) = &args.export_matrices {
-        timings.time("export matrices", || export_matrices(&model, dir))?;
+        timings.time("export matrices", || export_matrices(&model, statics.as_ref(), dir))?;
         say!("matrices written to {}", dir.display());
     }
     let tied = timings.time("contact ties", || TiedSystem::new(&model))?;
@@ -105,7 +112,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         let report = ModesReport {
             scenario: &scenario.name,
             counts: model.counts,
-            statics: model.statics,
+            statics,
             cutoff_hz: scenario.analysis.cutoff_hz,
             modes: &rows,
         };
@@ -133,18 +140,6 @@ pub(super) fn print_model(model: &Model) {
         "model: {} nodes, {} DOFs; elements: {} hex20 + {} wedge15 (wheelset), {} Timoshenko beams (rails), {} spring-dampers to ground",
         c.nodes, c.dofs, c.hex20, c.wedge15, c.beams, c.ground_springs
     );
-    let s = &model.statics;
-    say!(
-        "static contact forces: N_L = {:.1} N, N_R = {:.1} N; creep forces mu*N: {:.1} N, {:.1} N",
-        s.normal[0],
-        s.normal[1],
-        s.friction[0],
-        s.friction[1]
-    );
-    say!(
-        "  left over by the wheelset's y-z balance (carried by the suspension): Fx = {:.1} N, roll moment Mx = {:.1} N m",
-        s.unbalanced_longitudinal, s.unbalanced_roll_moment
-    );
     for contact in &model.contacts {
         say!(
             "  contact {:?}: point ({:.4}, {:.4}, {:.4}) m, normal ({:.4}, {:.4}, {:.4}), friction on wheel ({:.4}, {:.4}, {:.4})",
@@ -159,5 +154,26 @@ pub(super) fn print_model(model: &Model) {
             contact.frame.friction.y,
             contact.frame.friction.z
         );
+    }
+}
+
+/// The static state a solve linearises about, with the roll check's warning.
+pub(super) fn print_statics(s: &StaticContactForces) {
+    say!(
+        "static contact forces at mu = {}: N_L = {:.1} N, N_R = {:.1} N; creep forces mu*N: {:.1} N, {:.1} N",
+        s.mu,
+        s.normal[0],
+        s.normal[1],
+        s.friction[0],
+        s.friction[1]
+    );
+    say!(
+        "  left over by the wheelset's y-z balance: Fx = {:.1} N (to the suspension), roll moment Mx = {:.1} N m ({:+.1} % of (F_SVL + F_SVR) journal_span/2)",
+        s.unbalanced_longitudinal,
+        s.unbalanced_roll_moment,
+        100.0 * s.roll_residual
+    );
+    if let Some(warning) = s.roll_warning() {
+        say!("{warning}");
     }
 }

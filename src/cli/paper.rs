@@ -25,7 +25,7 @@ pub struct PaperArgs {
 pub fn run(args: &PaperArgs) -> Result<(), CliError> {
     let options =
         PaperOptions { out: args.out.clone(), assets: args.assets.clone(), overrides: args.overrides.clone() };
-    let report = write_report(&options, &mut |line| say!("{line}")).map_err(CliError::Usage)?;
+    let report = write_report(&options, &mut |line| say!("{line}"))?;
     say!(
         "wrote {}/README.md and its plots ({} normal-mode analyses) in {:.0} s",
         args.out.display(),

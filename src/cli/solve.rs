@@ -6,7 +6,7 @@ use std::path::Path;
 
 use clap::{Args, ValueEnum};
 
-use super::modes::print_model;
+use super::modes::{print_model, print_statics};
 use super::{BandArgs, CliError, ScenarioArgs};
 use crate::export::{export_matrices, export_reduced_system, solution_csv, solution_json};
 use crate::output::check_writable;
@@ -63,6 +63,7 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let solved = AnalysisCache::new(1).solve(&scenario, band, shapes, &mut timings)?;
     let (analysis, solution) = (&*solved.analysis, &solved.solution);
     print_model(&analysis.model);
+    print_statics(&solution.statics);
     print_solution(analysis, solution, args.band.zeta);
 
     if let Some(path) = &args.json {
@@ -76,7 +77,7 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     if let Some(dir) = &args.export_matrices {
         let dir = Path::new(dir);
         timings.time("export matrices", || {
-            export_matrices(&analysis.model, dir)?;
+            export_matrices(&analysis.model, Some(&solution.statics), dir)?;
             export_reduced_system(analysis, solution, dir)
         })?;
         say!("wrote K, M, C, the projected and the reduced M_r, C_r, K_r and their description into {}", dir.display());
@@ -110,6 +111,7 @@ fn print_solution(analysis: &Analysis, solution: &ComplexSolution, zeta: f64) {
         let flag = if e.damping_ratio < zeta { "UNSTABLE" } else { "" };
         say!("{:>11.3} {:>11.5} {:>14.5} {:>9}", e.frequency_hz, e.damping_ratio, e.wavelength, flag);
     }
+    say!("{}", solution.outside.summary(solution.band));
     if solution.modes.is_empty() {
         return;
     }

@@ -112,6 +112,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         args.band.zeta,
         table_path.display()
     );
+    say!("complex step: {}", outcome.methods.iter().map(|(m, n)| format!("{n} by {m}")).collect::<Vec<_>>().join(", "));
     let t = &outcome.timings;
     let seconds = |d: &[std::time::Duration]| d.iter().map(|d| d.as_secs_f64()).sum::<f64>();
     say!(

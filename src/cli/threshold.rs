@@ -66,6 +66,14 @@ pub fn run(args: &ThresholdArgs) -> Result<(), CliError> {
     say!("bisecting {} in {}:{} to {tolerance:e} ({cost}) ...", search.key, range.0, range.1);
     // One analysis kept: a structural key never returns to a value.
     let found = search.find(range, tolerance, &mut AnalysisCache::new(1))?;
+    if found.searched != range {
+        say!(
+            "searched {} in {}:{} only: the static state exists there (a wheel lifts off outside it)",
+            search.key,
+            found.searched.0,
+            found.searched.1
+        );
+    }
     let t = &found.threshold;
     let m = &t.mode;
     say!(
@@ -77,6 +85,7 @@ pub fn run(args: &ThresholdArgs) -> Result<(), CliError> {
         t.solves,
         found.normal_mode_solves
     );
+    say!("complex step: {}", found.methods.iter().map(|(m, n)| format!("{n} by {m}")).collect::<Vec<_>>().join(", "));
     say!(
         "first unstable mode at {} = {}: f {:.3} Hz, zeta {:.5} (< {}), wavelength {:.5} m",
         search.key,

@@ -33,7 +33,7 @@
 //!   is the beam's.
 //!
 //! The wheelset-only deck (`--wheelset-only`) has neither approximation and
-//! is what `tests/calculix.rs` checks against ccx.
+//! is what `tests/it/calculix.rs` checks against ccx.
 
 use std::io::{self, Write};
 use std::path::Path;

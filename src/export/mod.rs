@@ -27,6 +27,7 @@ use crate::solver::analysis::stability::{ComplexEigenvalue, SolveParameters};
 use crate::solver::analysis::{Analysis, ComplexSolution};
 use crate::solver::model::constraints::LinearConstraint;
 use crate::solver::model::contact::Side;
+use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::Model;
 
 /// Writes a sparse matrix, 1-based indices: a symmetric one as its lower
@@ -76,8 +77,8 @@ struct ContactExport<'a> {
     friction_slip: &'a LinearConstraint,
     normal: [f64; 3],
     friction_direction: [f64; 3],
-    normal_force: f64,
-    friction_force: f64,
+    normal_force: Option<f64>,
+    friction_force: Option<f64>,
     slip_speed: f64,
     wheel_node: usize,
     rail_node: usize,
@@ -100,8 +101,9 @@ struct ModelExport<'a> {
     files: [&'a str; 3],
 }
 
-/// Writes K.mtx, M.mtx, C.mtx and model.json into `dir`.
-pub fn export_matrices(model: &Model, dir: &Path) -> Result<(), OutputError> {
+/// Writes K.mtx, M.mtx, C.mtx and model.json into `dir`; the contacts' static
+/// forces are those of `statics` (the solve's μ), null without a static state.
+pub fn export_matrices(model: &Model, statics: Option<&StaticContactForces>, dir: &Path) -> Result<(), OutputError> {
     create_dir(dir)?;
     write_matrix_market(&dir.join("K.mtx"), &model.matrices.stiffness, true)?;
     write_matrix_market(&dir.join("M.mtx"), &model.matrices.mass, true)?;
@@ -119,8 +121,8 @@ pub fn export_matrices(model: &Model, dir: &Path) -> Result<(), OutputError> {
             friction_slip: &slips[i],
             normal: c.frame.normal.to_array(),
             friction_direction: c.frame.friction.to_array(),
-            normal_force: model.statics.normal[i],
-            friction_force: model.statics.friction[i],
+            normal_force: statics.map(|s| s.normal[i]),
+            friction_force: statics.map(|s| s.friction[i]),
             slip_speed: c.frame.slip_speed,
             wheel_node: c.wheel_node,
             rail_node: c.rail_node,

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::output::{write_atomic, OutputError};
 use crate::solver::analysis::band::Band;
-use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters};
+use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, OutsideBand, SolveParameters};
 use crate::solver::analysis::{Analysis, ComplexSolution};
 use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::{ContactPair, Model, Part};
@@ -30,6 +30,7 @@ struct SolutionFile<'a> {
     band: Band,
     zeta_threshold: f64,
     statics: &'a StaticContactForces,
+    outside: &'a OutsideBand,
     projected_on: usize,
     method: EigenMethod,
     eigenvalues: Vec<EigenvalueRow<'a>>,
@@ -135,7 +136,8 @@ pub fn solution_json(
         parameters: &solution.parameters,
         band: solution.band,
         zeta_threshold: zeta,
-        statics: &model.static_problem.solve(solution.parameters.mu).unwrap_or(model.statics),
+        statics: &solution.statics,
+        outside: &solution.outside,
         projected_on: solution.projected_on,
         method: solution.method,
         eigenvalues: solution

@@ -7,7 +7,7 @@
 
 use crate::solver::analysis::band::Band;
 use crate::solver::model::EnergyShares;
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use super::plan::{Combination, Plan};
 use super::table::{Row, RowStream, Table};
 use super::track::{frequency_similarity, track_line, LINK_THRESHOLD};
-use crate::solver::analysis::stability::{mac, ComplexEigenvalue};
+use crate::solver::analysis::stability::{mac, ComplexEigenvalue, EigenMethod};
 use crate::solver::analysis::{Analysis, Shapes};
 
 /// What every solve of the sweep shares.
@@ -54,6 +54,8 @@ pub struct SolvedSet {
     pub eigenvalues: Vec<ComplexEigenvalue>,
     /// Their kinetic energy shares [high rail, low rail, wheelset].
     pub locations: Vec<EnergyShares>,
+    /// How the complex step found them.
+    pub method: EigenMethod,
 }
 
 /// Wall times of a sweep, for the per-step costs.
@@ -74,6 +76,8 @@ pub struct SweepOutcome {
     pub failures: Vec<String>,
     /// Parameter sets not started because `stop` was raised.
     pub skipped: usize,
+    /// How many solved sets each method of the complex step solved.
+    pub methods: BTreeMap<EigenMethod, usize>,
     pub timings: SweepTimings,
 }
 
@@ -158,11 +162,16 @@ pub fn run(
     let links = links.into_inner().unwrap_or_else(|p| p.into_inner());
     let ids = track(plan, &sets, &links.pairs);
     let rows = sets.iter().zip(&ids).flat_map(|(set, ids)| rows(plan, set, options.zeta, Some(ids))).collect();
+    let mut methods = BTreeMap::new();
+    for set in &sets {
+        *methods.entry(set.method).or_insert(0) += 1;
+    }
     timings.total = started.elapsed();
     SweepOutcome {
         table: Table { keys: plan.variables.iter().map(|v| v.key.clone()).collect(), rows },
         failures: failures.into_inner().unwrap_or_else(|p| p.into_inner()),
         skipped,
+        methods,
         timings,
     }
 }
@@ -181,6 +190,7 @@ fn solve(
         member,
         eigenvalues: order.iter().map(|&i| solution.eigenvalues[i]).collect(),
         locations: order.iter().map(|&i| solution.locations[i]).collect(),
+        method: solution.method,
     };
     Ok((set, order.iter().map(|&i| solution.modal[i].clone()).collect()))
 }

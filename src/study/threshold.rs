@@ -4,12 +4,16 @@
 //! reuse one Analysis; structural keys (stiffnesses, angles, mesh, …) need a
 //! new model and new normal modes per step.
 
+use std::collections::BTreeMap;
+
 use super::plan::{scenario_with, PlanError};
 use super::vary::canonical_key;
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::cache::AnalysisCache;
-use crate::solver::analysis::stability::SolveParameters;
+use crate::solver::analysis::stability::{EigenMethod, SolveParameters};
 use crate::solver::analysis::threshold::{bisect, Threshold, ThresholdError};
+use crate::solver::model::static_problem;
+use crate::solver::model::statics::JournalLoads;
 use crate::solver::scenario::keys::{role, Role};
 use crate::solver::scenario::Scenario;
 
@@ -35,6 +39,11 @@ pub struct Found {
     /// Normal-mode analyses the search ran (0 when the given cache
     /// already held the scenario's).
     pub normal_mode_solves: usize,
+    /// The interval bisected: the one asked for, or for μ its part where the
+    /// static state exists (a wheel lifts off outside it).
+    pub searched: (f64, f64),
+    /// How many steps each method of the complex step solved.
+    pub methods: BTreeMap<EigenMethod, usize>,
 }
 
 /// Why a threshold search failed; the messages read after the searched key
@@ -47,6 +56,8 @@ pub enum SearchError {
     Evaluation { key: String, value: f64, cause: String },
     #[error("{key}: {cause}")]
     NoCrossing { key: String, cause: String },
+    #[error("{key}: the static state exists nowhere in {low}:{high} (a wheel lifts off throughout)")]
+    NoStaticState { key: String, low: f64, high: f64 },
 }
 
 impl<'a> Search<'a> {
@@ -85,20 +96,40 @@ impl<'a> Search<'a> {
         for x in [interval.0, interval.1] {
             self.scenario(x)?;
         }
+        let interval = self.admissible(interval)?;
         let runs = analyses.runs();
+        let mut methods = BTreeMap::new();
         let threshold = bisect(interval, self.zeta, tolerance, |x| {
             let scenario = self.scenario(x)?;
             let analysis = analyses.get(&scenario).map_err(|e| self.failed(x, e))?;
-            let modes = analysis
+            let found = analysis
                 .stability
-                .eigenvalues(&SolveParameters::from_scenario(&scenario), self.band)
+                .band_eigenvalues(&SolveParameters::from_scenario(&scenario), self.band)
                 .map_err(|e| self.failed(x, e))?;
-            Ok(modes.into_iter().next())
+            *methods.entry(found.method).or_insert(0) += 1;
+            Ok(found.in_band.into_iter().next())
         })
         .map_err(|e| match e {
             ThresholdError::Evaluation(e) => e,
             other => SearchError::NoCrossing { key: self.key.clone(), cause: other.to_string() },
         })?;
-        Ok(Found { threshold, normal_mode_solves: analyses.runs() - runs })
+        Ok(Found { threshold, normal_mode_solves: analyses.runs() - runs, searched: interval, methods })
+    }
+
+    /// For μ, the lowest part of `interval` where the static state exists
+    /// (`StaticProblem::admissible`, no mesh needed), pulled in by a
+    /// millionth of its width from ends where a normal force is zero; any
+    /// other key's interval as it is.
+    fn admissible(&self, interval: (f64, f64)) -> Result<(f64, f64), SearchError> {
+        if self.key != "friction.mu" {
+            return Ok(interval);
+        }
+        let scenario = self.scenario(interval.0)?;
+        let problem = static_problem(&scenario).map_err(|e| self.failed(interval.0, e))?;
+        let windows = problem.admissible(&JournalLoads::from_scenario(&scenario), interval.0, interval.1);
+        let no_state = || SearchError::NoStaticState { key: self.key.clone(), low: interval.0, high: interval.1 };
+        let &(low, high) = windows.first().ok_or_else(no_state)?;
+        let margin = 1e-6 * (high - low);
+        Ok((if low > interval.0 { low + margin } else { low }, if high < interval.1 { high - margin } else { high }))
     }
 }

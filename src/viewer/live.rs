@@ -7,6 +7,7 @@ use std::sync::Arc;
 use crate::render::surface::SceneGeometry;
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::cache::AnalysisCache;
+use crate::solver::analysis::friction::ComplexError;
 use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
@@ -116,10 +117,13 @@ pub struct SweepRequest {
     pub mus: Vec<f64>,
 }
 
-/// One μ step of a sweep: the eigenvalues in the band.
+/// One μ step of a sweep: the eigenvalues in the band, or none where the
+/// static state does not exist at that μ (a wheel lifts off; `no_state`
+/// says which), so that the plot shows where the sweep has no answer.
 pub struct SweepPoint {
     pub mu: f64,
     pub eigenvalues: Vec<ComplexEigenvalue>,
+    pub no_state: Option<String>,
 }
 
 /// Runs the μ steps while the solve thread is idle: on a 2-core machine a
@@ -148,13 +152,13 @@ impl Backend for SweepBackend {
             }
             job.set_stage(&format!("μ sweep {}/{}", k + 1, r.mus.len()));
             let parameters = SolveParameters { mu, ..r.parameters };
-            let eigenvalues = r
-                .structure
-                .analysis
-                .stability
-                .eigenvalues(&parameters, r.band)
-                .map_err(|e| format!("μ = {mu}: {e}"))?;
-            points.push(SweepPoint { mu, eigenvalues });
+            match r.structure.analysis.stability.eigenvalues(&parameters, r.band) {
+                Ok(eigenvalues) => points.push(SweepPoint { mu, eigenvalues, no_state: None }),
+                Err(ComplexError::Statics(e)) => {
+                    points.push(SweepPoint { mu, eigenvalues: Vec::new(), no_state: Some(e.to_string()) })
+                }
+                Err(e) => return Err(format!("μ = {mu}: {e}")),
+            }
         }
         Ok(points)
     }

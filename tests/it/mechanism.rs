@@ -9,10 +9,11 @@ use std::sync::OnceLock;
 
 use faer::c64;
 use railmodes::solver::analysis::band::Band;
-use railmodes::solver::analysis::stability::{ComplexEigenvalue, EigenMethod, SolveParameters};
+use railmodes::solver::analysis::stability::{ComplexEigenvalue, EigenMethod, SolveParameters, Stability};
 use railmodes::solver::analysis::{Analysis, Shapes};
+use railmodes::solver::model::statics::JournalLoads;
 use railmodes::solver::numerics::qep::quadratic_eigenvalues;
-use railmodes::solver::scenario::Scenario;
+use railmodes::solver::scenario::{Projection, Scenario};
 
 const UNSTABLE: f64 = -0.001;
 
@@ -26,6 +27,15 @@ fn curved() -> &'static Analysis {
     ANALYSIS.get_or_init(|| Analysis::run(&scenario("curved-r300.toml")).unwrap())
 }
 
+/// The same with normal modes to 3600 Hz, 1.5 times the scenario's cutoff.
+fn curved_3600() -> &'static Analysis {
+    static ANALYSIS: OnceLock<Analysis> = OnceLock::new();
+    ANALYSIS.get_or_init(|| {
+        let path = format!("{}/assets/curved-r300.toml", env!("CARGO_MANIFEST_DIR"));
+        Analysis::run(&Scenario::load(&path, &["analysis.cutoff_hz=3600".into()]).unwrap()).unwrap()
+    })
+}
+
 #[test]
 fn friction_destabilises_the_curved_model_and_sleeper_damping_calms_it() {
     let band = Band::PAPER;
@@ -33,7 +43,10 @@ fn friction_destabilises_the_curved_model_and_sleeper_damping_calms_it() {
     let base = SolveParameters::from_scenario(&analysis.model.scenario);
     let solve = |p: SolveParameters| analysis.stability.eigenvalues(&p, band).unwrap();
 
-    let frictionless = solve(SolveParameters { mu: 0.0, ..base });
+    // Without friction the flange needs no lateral load to stay in contact:
+    // F_SL towards the low rail would lift the high wheel off at μ = 0.
+    let unloaded = JournalLoads { lateral: [0.0; 2], ..base.loads };
+    let frictionless = solve(SolveParameters { mu: 0.0, loads: unloaded, ..base });
     let least = frictionless.iter().map(|e| e.damping_ratio).fold(f64::INFINITY, f64::min);
     assert!(least > -1e-6, "unstable without friction: zeta = {least}");
 
@@ -69,15 +82,10 @@ fn friction_destabilises_the_curved_model_and_sleeper_damping_calms_it() {
 #[test]
 fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
     let band = Band::PAPER;
-    let solve = |cutoff: &str| {
-        let s =
-            Scenario::load(&format!("{}/assets/curved-r300.toml", env!("CARGO_MANIFEST_DIR")), &[cutoff.to_string()])
-                .unwrap();
-        let analysis = Analysis::run(&s).unwrap();
-        analysis.stability.eigenvalues(&SolveParameters::from_scenario(&s), band).unwrap()
-    };
-    let base = solve("analysis.cutoff_hz=2400");
-    let raised = solve("analysis.cutoff_hz=3600");
+    let solve =
+        |a: &Analysis| a.stability.eigenvalues(&SolveParameters::from_scenario(&a.model.scenario), band).unwrap();
+    let base = solve(curved());
+    let raised = solve(curved_3600());
     let unstable: Vec<_> = base.iter().filter(|e| e.damping_ratio < UNSTABLE).collect();
     assert!(!unstable.is_empty());
     for e in unstable {
@@ -104,7 +112,6 @@ fn unstable_eigenvalues_converge_with_the_mode_cutoff() {
 /// scenario file switched on (μ = 0.4, α < 0 at the sliding speed).
 #[test]
 fn secular_equation_equals_dense_qr_on_the_curved_model() {
-    let band = Band::PAPER;
     let analysis = curved();
     let base = SolveParameters::from_scenario(&analysis.model.scenario);
     let sloped = {
@@ -113,14 +120,51 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
         SolveParameters::from_scenario(&s)
     };
     assert!(sloped.slope < 0.0, "{sloped:?}");
-    for params in [SolveParameters { mu: 0.4, ..base }, SolveParameters { mu: 0.8, ..base }, sloped] {
+    let cases = [SolveParameters { mu: 0.4, ..base }, SolveParameters { mu: 0.8, ..base }, sloped];
+    secular_equals_dense(analysis, &cases, EigenMethod::SecularEquation, &[EigenMethod::SecularEquation]);
+}
+
+/// The same with the nominal sleeper and suspension dampers: the damped
+/// secular equation (the change from the damped base, diagonalised once)
+/// against the dense QR of the same damped pencil, at μ 0.21, 0.4 and 0.8 and
+/// with the friction–velocity law on: the eigenvalues one for one within
+/// 1e-9 (with the law on, the dense QR: see `Stability::damped_change`).
+/// The eigenpairs of a solve pass the backward-error check (1e-10 on
+/// the fast path) whichever path gave them: on this model the damped base's
+/// vectors miss it (worst 3e-8 to 1e-7, measured: the dense solver's vectors
+/// of clustered damped pairs carry residuals up to 4e-8) and the solve falls
+/// back to the dense QR, which the test accepts and the solution reports.
+#[test]
+fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
+    let analysis = curved();
+    let damped = scenario("curved-r300-damped.toml");
+    let base = SolveParameters::from_scenario(&damped);
+    let sloped = {
+        let mut s = damped.clone();
+        s.friction.velocity.enabled = true;
+        SolveParameters::from_scenario(&s)
+    };
+    let cases = [0.21, 0.4, 0.8].map(|mu| SolveParameters { mu, ..base });
+    let pairs = [EigenMethod::DampedSecularEquation, EigenMethod::DenseQrFallback];
+    secular_equals_dense(analysis, &cases, EigenMethod::DampedSecularEquation, &pairs);
+    // With the friction–velocity law the damped path is off (see
+    // `Stability::damped_change`): the dense QR.
+    secular_equals_dense(analysis, &[sloped], EigenMethod::DenseQrFallback, &[EigenMethod::DenseQrFallback]);
+}
+
+/// The band's eigenvalues (found by `values`) one for one against the dense
+/// QR's, and the backward errors of a solve's eigenpairs (found by one of
+/// `pairs`) on the dense pencil.
+fn secular_equals_dense(analysis: &Analysis, cases: &[SolveParameters], values: EigenMethod, pairs: &[EigenMethod]) {
+    let band = Band::PAPER;
+    for &params in cases {
         let mu = params.mu;
-        let solution = analysis.solve(&params, band, Shapes::None).unwrap();
-        assert_eq!(solution.method, EigenMethod::SecularEquation);
+        let found = analysis.stability.band_eigenvalues(&params, band).unwrap();
+        assert_eq!(found.method, values, "μ = {mu}");
         let pencil = analysis.stability.pencil(&params).unwrap();
         let mut dense = analysis.stability.in_band(&quadratic_eigenvalues(&pencil).unwrap(), band);
-        assert_eq!(solution.eigenvalues.len(), dense.len(), "μ = {mu}");
-        for e in &solution.eigenvalues {
+        assert_eq!(found.in_band.len(), dense.len(), "μ = {mu}");
+        for e in &found.in_band {
             let (index, distance) = dense
                 .iter()
                 .enumerate()
@@ -130,6 +174,8 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
             assert!(distance <= 1e-9 * e.lambda().norm(), "μ = {mu}: {e:?}, nearest dense {:?}", dense[index]);
             dense.swap_remove(index);
         }
+        let solution = analysis.solve(&params, band, Shapes::None).unwrap();
+        assert!(pairs.contains(&solution.method), "μ = {mu}: {:?}", solution.method);
         let k = pencil.mass.nrows();
         let (norm_m, norm_c, norm_k) = (pencil.mass.norm_l2(), pencil.damping.norm_l2(), pencil.stiffness.norm_l2());
         for (e, eta) in solution.eigenvalues.iter().zip(&solution.modal).step_by(7) {
@@ -147,7 +193,15 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
                 .sum::<f64>()
                 .sqrt();
             let relative = residual / ((l.norm_sqr() * norm_m + l.norm() * norm_c + norm_k) * eta.norm_l2());
-            assert!(relative <= 1e-10, "{params:?}, {:.3} Hz: backward error {relative:e}", e.frequency_hz);
+            // A fast path must reach 1e-10; the dense fallback is held to its own
+            // guard, 1e-8 (it reaches 1.5e-10 at 937 Hz on the damped pencil, measured).
+            let tolerance = if solution.method == EigenMethod::DenseQrFallback { 1e-8 } else { 1e-10 };
+            assert!(
+                relative <= tolerance,
+                "{params:?}, {:?}, {:.3} Hz: backward error {relative:e}",
+                solution.method,
+                e.frequency_hz
+            );
         }
     }
 }
@@ -197,5 +251,93 @@ fn craig_bampton_wheelset_matches_the_whole_tied_solve() {
         let (df, dz) =
             ((near.frequency_hz - e.frequency_hz).abs() / e.frequency_hz, (near.damping_ratio - e.damping_ratio).abs());
         assert!(df < 1e-5 && dz < 5e-5, "direct {e:?}, reduced {near:?}");
+    }
+}
+
+/// The straight track's symmetry theorem (issue: "the straight track cannot go
+/// unstable as modelled"): with the wheelset at mid-span the model is
+/// mirror-symmetric about the contact plane x = 0, and longitudinal friction
+/// with normals in the y–z plane couples the symmetric modes into the
+/// antisymmetric ones but not back. The pencil is block-triangular, so no
+/// eigenvalue moves with μ, to round-off (measured: 2.3e-9 relative, against
+/// 8.3e-4 with the wheel a quarter bay off mid-span). Moved off mid-span
+/// (`track.wheel_offset`) the symmetry is gone and the eigenvalues move. On a
+/// coarse model, the same theorem.
+#[test]
+fn symmetric_straight_track_is_blind_to_friction_and_an_offset_wheel_is_not() {
+    let coarse = [
+        "track.rail_length=6.0",
+        "mesh.rail_element_length=0.05",
+        "mesh.wheel_circumferential_divisions=8",
+        "mesh.wheel_element_size=0.08",
+        "analysis.cutoff_hz=1500",
+    ];
+    let band = Band::new(20.0, 1500.0).unwrap();
+    let moved = |offset: f64| -> f64 {
+        let mut sets: Vec<String> = coarse.iter().map(|s| s.to_string()).collect();
+        sets.push(format!("track.wheel_offset={offset}"));
+        let s = Scenario::load(&format!("{}/assets/straight.toml", env!("CARGO_MANIFEST_DIR")), &sets).unwrap();
+        let analysis = Analysis::run(&s).unwrap();
+        let base = SolveParameters::from_scenario(&s);
+        let at = |mu: f64| analysis.stability.eigenvalues(&SolveParameters { mu, ..base }, band).unwrap();
+        let (free, coupled) = (at(0.0), at(0.4));
+        assert_eq!(free.len(), coupled.len(), "offset {offset}");
+        coupled
+            .iter()
+            .map(|a| {
+                free.iter().map(|b| (a.lambda() - b.lambda()).norm() / b.lambda().norm()).fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    let symmetric = moved(0.0);
+    let offset = moved(0.15);
+    println!(
+        "largest relative eigenvalue change with mu 0 -> 0.4: mid-span {symmetric:.1e}, offset 0.15 m {offset:.1e}"
+    );
+    // Round-off here is the eigen solvers' (the two rails' twin modes settle
+    // to ~1e-9); an offset of a quarter bay moves them by ~1e-3.
+    assert!(symmetric < 1e-7, "mid-span: eigenvalues moved by {symmetric:e}");
+    assert!(offset > 1e-5, "offset: eigenvalues did not move ({offset:e})");
+}
+
+/// The projections without static corrections converge as the cutoff rises
+/// (the normal modes of one solve, truncated at 1200, 1800 and 2400 Hz, and
+/// those to 3600 Hz): the most unstable eigenvalue at μ = 0.4 moves less with
+/// each step. With Yuan's rows (`modes`) it closes in on our corrected basis,
+/// whose limit is the full reduced system (the second-solver test); ABAQUS's
+/// operator has a limit of its own (`two_dof`'s module doc: the two differ by
+/// μ rᵀ_M M_t⁻¹ d det(K_t − s M_t)), which is printed.
+#[test]
+fn projections_without_corrections_converge_with_the_cutoff() {
+    let band = Band::PAPER;
+    let params = SolveParameters::from_scenario(&curved().model.scenario);
+    let reference = curved().stability.eigenvalues(&params, band).unwrap()[0].lambda();
+    for projection in [Projection::Modes, Projection::Abaqus] {
+        let mut dominant = Vec::new();
+        for (analysis, cutoff) in [(curved(), 1200.0), (curved(), 1800.0), (curved(), 2400.0), (curved_3600(), 3600.0)]
+        {
+            let omega2 = (std::f64::consts::TAU * cutoff).powi(2);
+            let stability =
+                Stability::with_projection(&analysis.model, &analysis.tied, &analysis.normal, projection, omega2)
+                    .unwrap();
+            let values = stability.eigenvalues(&params, band).unwrap();
+            let near = values
+                .iter()
+                .min_by(|a, b| (a.lambda() - reference).norm().total_cmp(&(b.lambda() - reference).norm()))
+                .unwrap()
+                .lambda();
+            println!(
+                "{projection:?} at {cutoff} Hz: {near:.4}, {:.2e} from ours",
+                (near - reference).norm() / reference.norm()
+            );
+            dominant.push(near);
+        }
+        let steps: Vec<f64> = dominant.windows(2).map(|w| (w[1] - w[0]).norm() / reference.norm()).collect();
+        println!("{projection:?}: relative steps {steps:?}");
+        assert!(steps[2] < steps[0] && steps[2] < 1e-3, "{projection:?} does not settle: {steps:?}");
+        if projection == Projection::Modes {
+            let apart: Vec<f64> = dominant.iter().map(|l| (l - reference).norm()).collect();
+            assert!(apart[3] < apart[0], "{projection:?} does not approach ours: {apart:?}");
+        }
     }
 }

@@ -321,8 +321,15 @@ const DAMPED: &str = "assets/curved-r300-damped.toml";
 #[test]
 fn threshold_brackets_are_confirmed_by_independent_solves() {
     let dir = scratch("threshold");
-    let cases =
-        [(CURVED, &[][..], "mu", "0:0.8", "0.005"), (DAMPED, &["sleeper.c_l=0"][..], "sleeper.c_v", "0:14500", "200")];
+    // Without the published lateral loads the flange needs no friction to
+    // stay on its rail, so the static state exists from μ = 0 and μ_c lies
+    // inside the search (with them this coarse model is unstable already
+    // where the state begins, μ 0.052).
+    let unloaded = ["suspension.force_lateral_left=0", "suspension.force_lateral_right=0"];
+    let cases = [
+        (CURVED, &unloaded[..], "mu", "0:0.8", "0.005"),
+        (DAMPED, &["sleeper.c_l=0"][..], "sleeper.c_v", "0:14500", "200"),
+    ];
     for (scenario, base, param, range, tolerance) in cases {
         let mut args =
             vec!["threshold", "--scenario", scenario, "--param", param, "--range", range, "--tolerance", tolerance];
@@ -358,11 +365,22 @@ fn threshold_brackets_are_confirmed_by_independent_solves() {
 /// that says why.
 #[test]
 fn threshold_without_a_crossing_names_both_ends() {
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 6] = [
         (
-            &["--param", "mu", "--range", "0:0.01"],
+            &[
+                "--param",
+                "mu",
+                "--range",
+                "0:0.01",
+                "--set",
+                "suspension.force_lateral_left=0",
+                "--set",
+                "suspension.force_lateral_right=0",
+            ],
             "--param friction.mu: stable at both ends of the interval: most negative zeta ",
         ),
+        (&["--param", "mu", "--range", "0.06:0.8"], "--param friction.mu: unstable at both ends of the interval"),
+        (&["--param", "mu", "--range", "0:0.01"], "--param friction.mu: the static state exists nowhere in 0:0.01"),
         (&["--param", "sleeper.k_v"], "--param sleeper.k_v needs --range LOW:HIGH"),
         (&["--param", "sleeper.kv", "--range", "1:2"], "--param names an unknown key `sleeper.kv`"),
         (&["--param", "mu", "--range", "0.5:0.1"], "--range expects LOW:HIGH with LOW < HIGH"),

@@ -95,6 +95,18 @@ impl ModalBasis {
         (phi, columns)
     }
 
+    /// The modes with ω² ≤ `omega2` (the basis is in ascending order).
+    pub fn below(&self, omega2: f64) -> ModalBasis {
+        let k = self.modes.eigenvalues.partition_point(|&w| w <= omega2);
+        ModalBasis {
+            modes: NormalModes {
+                eigenvalues: self.modes.eigenvalues[..k].to_vec(),
+                vectors: self.modes.vectors.subcols(0, k).to_owned(),
+            },
+            map: self.map.clone(),
+        }
+    }
+
     /// Appends `extra`'s vectors, which must be in the same coordinates.
     pub fn extend(&mut self, extra: NormalModes) {
         self.modes.eigenvalues.extend(&extra.eigenvalues);

@@ -33,7 +33,7 @@ use faer::{c64, Col, Mat};
 use crate::solver::analysis::basis::ModalBasis;
 use crate::solver::model::constraints::{DofReduction, LinearConstraint};
 use crate::solver::numerics::eigen::EigenError;
-use crate::solver::numerics::qep::{LowRankPencil, QepError, QuadraticPencil};
+use crate::solver::numerics::qep::{DampedPencil, LowRankPencil, QepError, QuadraticPencil};
 
 /// One friction contact: its normal-gap and slip functionals on the full
 /// DOFs.
@@ -219,9 +219,24 @@ impl ReducedFriction {
     }
 }
 
+/// How the projected friction terms read the normal force fluctuation ΔN.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrictionOperator {
+    /// Yuan's elimination (eqs. 13–25): ΔN from the eliminated DOF's row at
+    /// the motion's own λ, G ΔN = (λ² R_M + λ R_C + R_K) η + d\[s\] α N λ Fᵀ η,
+    /// exact on a complete basis.
+    Yuan,
+    /// As ABAQUS's *COMPLEX FREQUENCY applies friction (the paper's tool): the
+    /// mass and damping unchanged, and ΔN of each normal mode j its contact
+    /// force at its own frequency, P_j = (R_K − ω_j² R_M)_j / b\[s\], so that
+    /// friction is the unsymmetric stiffness −μ F P; the slope term is α N ṡ.
+    Abaqus,
+}
+
 /// The elimination projected onto the tied normal modes Φ: computed once per
 /// set of normal modes, after which a pencil costs O(k² m).
 pub struct ModalFriction {
+    operator: FrictionOperator,
     omega2: Vec<f64>,
     /// Φᵀ Tᵀ C_g T Φ per damper group.
     modal_damping: Vec<Mat<f64>>,
@@ -246,8 +261,8 @@ pub enum ComplexError {
     FrictionOutOfRange(f64),
     #[error("{key}: a damping coefficient must be finite and >= 0, got {value}")]
     BadDamping { key: &'static str, value: f64 },
-    #[error("static step at mu = {mu}: {source}")]
-    Statics { mu: f64, source: crate::solver::model::statics::StaticsError },
+    #[error(transparent)]
+    Statics(#[from] crate::solver::model::statics::StaticsError),
     #[error("a modal vector of {len} entries for a basis of {basis}")]
     ModalLength { len: usize, basis: usize },
     #[error("complex eigen solve: {0}")]
@@ -259,7 +274,12 @@ pub enum ComplexError {
 impl ModalFriction {
     /// Projects the elimination onto `modes`; `damping_groups` are the tied
     /// Tᵀ C_g T.
-    pub fn new(reduced: ReducedFriction, damping_groups: &[SparseColMat<usize, f64>], basis: &ModalBasis) -> Self {
+    pub fn new(
+        reduced: ReducedFriction,
+        damping_groups: &[SparseColMat<usize, f64>],
+        basis: &ModalBasis,
+        operator: FrictionOperator,
+    ) -> Self {
         // Every DOF the sparse rows touch, and Φ's rows there, formed once.
         let mut dofs: Vec<usize> = std::iter::once(&reduced.slip)
             .chain([&reduced.rows_mass, &reduced.rows_stiffness])
@@ -282,15 +302,38 @@ impl ModalFriction {
             Mat::from_fn(vectors.len(), k, |c, j| projected[c][j])
         };
         let slip = rows(&reduced.slip);
+        let omega2 = basis.modes.eigenvalues.clone();
+        let (mut rows_mass, mut rows_stiffness) = (rows(&reduced.rows_mass), rows(&reduced.rows_stiffness));
+        let mut rows_damping: Vec<Mat<f64>> = reduced.rows_damping.iter().map(|g| rows(g)).collect();
+        if operator == FrictionOperator::Abaqus {
+            // P = (R_K − R_M Ω²) / b[s], held as the stiffness rows; no inertia or damper rows.
+            rows_stiffness = Mat::from_fn(rows_mass.nrows(), k, |c, j| {
+                (rows_stiffness[(c, j)] - omega2[j] * rows_mass[(c, j)]) / reduced.gap_at_slave[c]
+            });
+            rows_mass = Mat::zeros(rows_mass.nrows(), k);
+            rows_damping.iter_mut().for_each(|r| *r = Mat::zeros(r.nrows(), k));
+        }
         ModalFriction {
-            omega2: basis.modes.eigenvalues.clone(),
+            operator,
+            omega2,
             modal_damping: damping_groups.iter().map(|g| basis.project(g)).collect(),
             influence: slip.transpose().to_owned(),
-            rows_mass: rows(&reduced.rows_mass),
-            rows_stiffness: rows(&reduced.rows_stiffness),
-            rows_damping: reduced.rows_damping.iter().map(|g| rows(g)).collect(),
+            rows_mass,
+            rows_stiffness,
+            rows_damping,
             reduced,
         }
+    }
+
+    /// The gains of the friction terms per contact: G⁻¹ on the rows, and the
+    /// G⁻¹ d[s] that corrects the slope term (Yuan's); 1 and 0 for ABAQUS's
+    /// operator, whose rows are already the contact forces.
+    fn gains(&self, p: &Coupling) -> Result<(Vec<f64>, Vec<f64>), ComplexError> {
+        let g_inv = self.reduced.g_inverse(p)?;
+        Ok(match self.operator {
+            FrictionOperator::Yuan => (g_inv.clone(), g_inv),
+            FrictionOperator::Abaqus => (vec![1.0; g_inv.len()], vec![0.0; g_inv.len()]),
+        })
     }
 
     /// The elimination before projection.
@@ -311,7 +354,7 @@ impl ModalFriction {
     /// every contact).
     pub fn pencil(&self, p: &Coupling) -> Result<QuadraticPencil, ComplexError> {
         let (k, m) = (self.omega2.len(), self.rows_mass.nrows());
-        let g_inv = self.reduced.g_inverse(p)?;
+        let (g_inv, slope_gain) = self.gains(p)?;
         let mu = p.mu;
         // F μ G⁻¹ R (k × k), and the slip-velocity term F (I − μ G⁻¹ d\[s\]) α N Fᵀ.
         let coupled = |rows: &Mat<f64>| {
@@ -323,7 +366,7 @@ impl ModalFriction {
         let fm = coupled(&self.rows_mass);
         let fk = coupled(&self.rows_stiffness);
         let fc = coupled(&self.rows_damping(p));
-        let slope = self.reduced.slope_terms(p, &g_inv);
+        let slope = self.reduced.slope_terms(p, &slope_gain);
         let mut damping = Mat::from_fn(k, k, |i, j| {
             (0..m).map(|c| self.influence[(i, c)] * slope[c] * self.influence[(j, c)]).sum::<f64>() - fc[(i, j)]
         });
@@ -343,7 +386,7 @@ impl ModalFriction {
     /// coupling has no damper (none with a coefficient and entries); the
     /// friction–velocity slope term is low-rank and kept.
     pub fn low_rank(&self, p: &Coupling) -> Result<Option<LowRankPencil>, ComplexError> {
-        let g_inv = self.reduced.g_inverse(p)?;
+        let (g_inv, slope_gain) = self.gains(p)?;
         let damped = self
             .modal_damping
             .iter()
@@ -356,21 +399,51 @@ impl ModalFriction {
         let u = Mat::from_fn(self.influence.nrows(), self.influence.ncols(), |i, c| {
             self.influence[(i, c)] * p.mu * g_inv[c]
         });
-        let slope = self.reduced.slope_terms(p, &g_inv);
+        let slope = self.reduced.slope_terms(p, &slope_gain);
         let slope = slope.iter().any(|&x| x != 0.0).then(|| (self.influence.clone(), slope));
         Ok(Some(LowRankPencil::new(self.omega2.clone(), u, self.rows_mass.clone(), self.rows_stiffness.clone(), slope)))
     }
 
+    /// The damped pencil in the form of [`DampedPencil`]: its base at these
+    /// damper coefficients (C₀ = Σ c_g Φᵀ C_g Φ, with the damper rows R_C)
+    /// diagonalised once, after which a new μ or slope is a secular solve
+    /// ([`ModalFriction::friction_terms`] gives its gains and slope terms).
+    pub fn damped_pencil(&self, p: &Coupling) -> Result<DampedPencil, ComplexError> {
+        let k = self.omega2.len();
+        let mut base = Mat::zeros(k, k);
+        for (modal, &c) in self.modal_damping.iter().zip(&p.damping) {
+            if c != 0.0 {
+                base += c * modal;
+            }
+        }
+        Ok(DampedPencil::new(
+            &self.omega2,
+            &base,
+            &self.influence,
+            &self.rows_mass,
+            &self.rows_damping(p),
+            &self.rows_stiffness,
+        )?)
+    }
+
+    /// The gains μ G⁻¹ (U = F diag(gain)) and the slope terms S per contact
+    /// of a coupling.
+    pub fn friction_terms(&self, p: &Coupling) -> Result<(Vec<f64>, Vec<f64>), ComplexError> {
+        let (g_inv, slope_gain) = self.gains(p)?;
+        Ok((g_inv.iter().map(|g| p.mu * g).collect(), self.reduced.slope_terms(p, &slope_gain)))
+    }
+
     /// The normal contact force fluctuation ΔN at each contact for a mode
     /// (λ, η), read from the eliminated DOFs' rows as the elimination does:
-    /// ΔN_c = G_c⁻¹ [(λ² R_M + λ R_C + R_K) η + d\[s\] α N λ Fᵀ η]_c.
+    /// ΔN_c = G_c⁻¹ [(λ² R_M + λ R_C + R_K) η + d\[s\] α N λ Fᵀ η]_c
+    /// (with ABAQUS's operator, ΔN_c = (P η)_c).
     pub fn normal_force_fluctuation(
         &self,
         p: &Coupling,
         lambda: c64,
         eta: &Col<c64>,
     ) -> Result<Vec<c64>, ComplexError> {
-        let g_inv = self.reduced.g_inverse(p)?;
+        let (g_inv, slope_gain) = self.gains(p)?;
         let rows_damping = self.rows_damping(p);
         let dot = |rows: &Mat<f64>, c: usize| -> c64 { (0..eta.nrows()).map(|j| eta[j] * rows[(c, j)]).sum() };
         Ok((0..self.rows_mass.nrows())
@@ -378,7 +451,8 @@ impl ModalFriction {
                 let inertia = lambda * lambda * dot(&self.rows_mass, c);
                 let slip_rate = lambda * (0..eta.nrows()).map(|j| eta[j] * self.influence[(j, c)]).sum::<c64>();
                 let rows = inertia + lambda * dot(&rows_damping, c) + dot(&self.rows_stiffness, c);
-                (rows + slip_rate * (self.reduced.slip_at_slave[c] * p.slope * p.normal_force[c])) * g_inv[c]
+                rows * g_inv[c]
+                    + slip_rate * (self.reduced.slip_at_slave[c] * p.slope * p.normal_force[c] * slope_gain[c])
             })
             .collect())
     }
@@ -406,13 +480,13 @@ mod tests {
 
         /// The same undamped system through the secular equation.
         fn solved_secular(&self, mu: f64) -> Vec<c64> {
-            let (modal, _, _) = self.projected(0.0);
+            let (modal, _, _) = self.projected(0.0, FrictionOperator::Yuan);
             modal.low_rank(&Self::coupling(mu)).unwrap().expect("undamped").eigenvalues().expect("converged")
         }
 
         /// With C = a M on the full DOFs.
         fn solved_with_mass_damping(&self, mu: f64, a: f64) -> Vec<c64> {
-            let (modal, _, _) = self.projected(a);
+            let (modal, _, _) = self.projected(a, FrictionOperator::Yuan);
             quadratic_eigenvalues(&modal.pencil(&Self::coupling(mu)).unwrap()).unwrap()
         }
 
@@ -422,7 +496,7 @@ mod tests {
 
         /// The code path up to the projection: sparse full matrices, the tie
         /// eliminated by DofReduction, all normal modes, the modal friction.
-        fn projected(&self, a: f64) -> (ModalFriction, ModalBasis, DofReduction) {
+        fn projected(&self, a: f64, operator: FrictionOperator) -> (ModalFriction, ModalBasis, DofReduction) {
             let sparse = |entries: &[(usize, usize, f64)]| {
                 let t: Vec<_> = entries.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
                 SparseColMat::try_new_from_triplets(3, 3, &t).unwrap()
@@ -442,7 +516,7 @@ mod tests {
             let full = FullMatrices { stiffness: &k, mass: &m, damping_groups: std::slice::from_ref(&c) };
             let contacts = [FrictionContact { gap: &gap, slip: &slip }];
             let reduced = ReducedFriction::new(&full, &reduction, &contacts);
-            (ModalFriction::new(reduced, &[reduction.reduce(&c)], &modes), modes, reduction)
+            (ModalFriction::new(reduced, &[reduction.reduce(&c)], &modes, operator), modes, reduction)
         }
     }
 
@@ -455,14 +529,14 @@ mod tests {
     #[test]
     fn two_dof_normal_force_balances_the_rail_reaction() {
         for (mu, a) in [(0.5, 0.0), (2.5, 0.0), (2.5, 40.0)] {
-            let (modal, modes, reduction) = SYSTEM.projected(a);
+            let (modal, modes, reduction) = SYSTEM.projected(a, FrictionOperator::Yuan);
             let coupling = TwoDof::coupling(mu);
             let pencil = modal.pencil(&coupling).unwrap();
             let by_inverse_iteration = quadratic_eigenvalues(&pencil)
                 .unwrap()
                 .into_iter()
                 .map(|l| (l, quadratic_eigenvector(&pencil, l).unwrap()));
-            let from_eigen_solve = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+            let from_eigen_solve = quadratic_eigenpairs(&pencil, |_| true).unwrap().pairs;
             assert_eq!(from_eigen_solve.len(), 4);
             for (lambda, eta) in by_inverse_iteration.chain(from_eigen_solve) {
                 let dn = modal.normal_force_fluctuation(&coupling, lambda, &eta).unwrap()[0];
@@ -495,6 +569,34 @@ mod tests {
                     assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no computed eigenvalue near {b}: {ours:?}");
                 }
             }
+        }
+    }
+
+    /// ABAQUS's operator on the complete modal basis against its own closed
+    /// form (`TwoDofModel::abaqus_eigenvalues`), through the dense QR and the
+    /// secular equation. On this model it also equals Yuan's elimination (see
+    /// `two_dof`: the two differ by μ r_Mᵀ M_t⁻¹ d det(K_t − s M_t), zero when
+    /// the slave row's mass and the slip direction are M-orthogonal, as here).
+    #[test]
+    fn two_dof_abaqus_operator_matches_its_closed_form() {
+        let (modal, _, _) = SYSTEM.projected(0.0, FrictionOperator::Abaqus);
+        for mu in [0.0, 0.2, 0.9, 1.5, 2.5] {
+            let exact = SYSTEM.abaqus_eigenvalues(mu);
+            let coupling = TwoDof::coupling(mu);
+            let dense = quadratic_eigenvalues(&modal.pencil(&coupling).unwrap()).unwrap();
+            let secular = modal.low_rank(&coupling).unwrap().expect("undamped").eigenvalues().expect("converged");
+            for ours in [dense, secular] {
+                for b in &exact {
+                    let nearest = ours.iter().map(|a| (a - b).norm()).fold(f64::INFINITY, f64::min);
+                    assert!(nearest <= 1e-9 * b.norm(), "μ = {mu}: no computed eigenvalue near {b}: {ours:?}");
+                }
+            }
+            let yuan = SYSTEM.eigenvalues(mu);
+            let apart = exact
+                .iter()
+                .map(|a| yuan.iter().map(|b| (a - b).norm() / b.norm()).fold(f64::INFINITY, f64::min))
+                .fold(0.0, f64::max);
+            assert!(apart < 1e-9, "μ = {mu}: {apart:e}");
         }
     }
 
@@ -548,10 +650,10 @@ mod tests {
     #[test]
     fn two_dof_eigenpairs_match_closed_form() {
         for mu in [0.2, 2.5] {
-            let (modal, _, _) = SYSTEM.projected(0.0);
+            let (modal, _, _) = SYSTEM.projected(0.0, FrictionOperator::Yuan);
             let pencil = modal.pencil(&TwoDof::coupling(mu)).unwrap();
-            let dense = quadratic_eigenpairs(&pencil, |_| true).unwrap();
-            let secular = modal.low_rank(&TwoDof::coupling(mu)).unwrap().unwrap().eigenpairs(|_| true).unwrap();
+            let dense = quadratic_eigenpairs(&pencil, |_| true).unwrap().pairs;
+            let secular = modal.low_rank(&TwoDof::coupling(mu)).unwrap().unwrap().eigenpairs(|_| true).unwrap().pairs;
             // The secular path's vectors satisfy the dense pencil.
             assert!(
                 crate::solver::numerics::qep::dense::residuals(&pencil, &secular).iter().all(|&r| r < 1e-12),
@@ -567,9 +669,9 @@ mod tests {
             }
         }
         // Damped: the same values as the eigenvalue-only solve.
-        let pencil = SYSTEM.projected(40.0).0.pencil(&TwoDof::coupling(2.5)).unwrap();
+        let pencil = SYSTEM.projected(40.0, FrictionOperator::Yuan).0.pencil(&TwoDof::coupling(2.5)).unwrap();
         let values = quadratic_eigenvalues(&pencil).unwrap();
-        let pairs = quadratic_eigenpairs(&pencil, |l| l.im > 0.0).unwrap();
+        let pairs = quadratic_eigenpairs(&pencil, |l| l.im > 0.0).unwrap().pairs;
         assert_eq!(pairs.len(), 2);
         for (l, _) in &pairs {
             assert!(values.iter().any(|v| (v - l).norm() <= 1e-12 * l.norm()), "{l} not in {values:?}");
@@ -581,8 +683,8 @@ mod tests {
     /// an eigenvalue is a one-line error, not a wrong vector.
     #[test]
     fn residual_check_rejects_a_wrong_eigenvector() {
-        let pencil = SYSTEM.projected(40.0).0.pencil(&TwoDof::coupling(0.9)).unwrap();
-        let mut pairs = quadratic_eigenpairs(&pencil, |_| true).unwrap();
+        let pencil = SYSTEM.projected(40.0, FrictionOperator::Yuan).0.pencil(&TwoDof::coupling(0.9)).unwrap();
+        let mut pairs = quadratic_eigenpairs(&pencil, |_| true).unwrap().pairs;
         assert!(
             crate::solver::numerics::qep::dense::residuals(&pencil, &pairs).iter().all(|&r| r < 1e-12),
             "{:?}",

@@ -20,8 +20,11 @@ use serde::Serialize;
 
 use crate::solver::analysis::friction::ComplexError;
 use crate::solver::analysis::normal_modes::{ModesError, NormalModeAnalysis, TiedSystem};
-use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, EigenMethod, SolveParameters, Stability};
+use crate::solver::analysis::stability::{
+    ComplexEigenvalue, ComplexMode, EigenMethod, OutsideBand, SolveParameters, Stability,
+};
 use crate::solver::analysis::timings::Timings;
+use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::{EnergyShares, Model, ModelError};
 use crate::solver::scenario::Scenario;
 
@@ -55,6 +58,10 @@ pub struct ComplexSolution {
     pub band: Band,
     /// Every eigenvalue in the band, most unstable first.
     pub eigenvalues: Vec<ComplexEigenvalue>,
+    /// What the band left out (growing roots above all).
+    pub outside: OutsideBand,
+    /// The static state the solve linearised about, at its μ.
+    pub statics: StaticContactForces,
     /// Per eigenvalue (same order): where its kinetic energy sits.
     pub locations: Vec<EnergyShares>,
     /// Per eigenvalue (same order): its right eigenvector in the projection
@@ -130,6 +137,8 @@ impl Analysis {
             parameters: *parameters,
             band,
             eigenvalues,
+            outside: found.outside,
+            statics: found.statics,
             locations,
             modal,
             modes,

@@ -174,21 +174,20 @@ impl NormalModeAnalysis {
     }
 
     /// The residual-flexibility Ritz pairs of `loads` (columns on the tied
-    /// DOFs) that complete the modes (`eigen::residual_modes`), in the
-    /// modes' coordinates: found on the reduced pencil when the wheelset is
-    /// reduced, whose constraint modes carry the static response to loads at
-    /// the contacts exactly.
+    /// DOFs) that complete `basis` (these modes, or some of them:
+    /// `eigen::residual_modes`), in the modes' coordinates: found on the
+    /// reduced pencil when the wheelset is reduced, whose constraint modes
+    /// carry the static response to loads at the contacts exactly.
     pub fn static_corrections(
         &self,
         tied: &TiedSystem,
+        basis: &ModalBasis,
         loads: &Mat<f64>,
         shift: f64,
     ) -> Result<NormalModes, EigenError> {
         match &self.modes.map {
-            None => residual_modes(&tied.stiffness, &tied.mass, &self.modes.modes, loads, shift),
-            Some(map) => {
-                residual_modes(&map.stiffness, &map.mass, &self.modes.modes, &map.project(loads.as_ref()), shift)
-            }
+            None => residual_modes(&tied.stiffness, &tied.mass, &basis.modes, loads, shift),
+            Some(map) => residual_modes(&map.stiffness, &map.mass, &basis.modes, &map.project(loads.as_ref()), shift),
         }
     }
 

@@ -10,14 +10,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::basis::ModalBasis;
-use crate::solver::analysis::friction::{ComplexError, Coupling, ModalFriction, ReducedSystem};
+use crate::solver::analysis::friction::{ComplexError, Coupling, FrictionOperator, ModalFriction, ReducedSystem};
 use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::model::assembly::Dampers;
-use crate::solver::model::statics::StaticProblem;
+use crate::solver::model::statics::{JournalLoads, StaticContactForces, StaticProblem};
 use crate::solver::model::{EnergyShares, Model, Part};
 use crate::solver::numerics::eigen::EigenError;
-use crate::solver::numerics::qep::{quadratic_eigenpairs, quadratic_eigenvalues, QuadraticPencil};
-use crate::solver::scenario::Scenario;
+use std::sync::{Arc, Mutex};
+
+use crate::solver::numerics::qep::diagonal::BASE_CONDITION;
+use crate::solver::numerics::qep::{
+    quadratic_eigenpairs, quadratic_eigenvalues, DampedPencil, QepError, QuadraticPencil,
+};
+use crate::solver::scenario::{Projection, Scenario};
 
 /// The parameters a re-solve may change without new normal modes.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -28,31 +33,43 @@ pub struct SolveParameters {
     pub slope: f64,
     /// Every damper group's coefficient.
     pub damping: Dampers,
+    /// The suspension's loads on the journals, which the static step
+    /// balances at μ.
+    pub loads: JournalLoads,
 }
 
 impl SolveParameters {
     /// The scenario's values: μ and α from its friction law at ψ v.
     pub fn from_scenario(scenario: &Scenario) -> Self {
         let friction = scenario.friction_at_slip();
-        SolveParameters { mu: friction.mu, slope: friction.slope, damping: Dampers::from_scenario(scenario) }
+        SolveParameters {
+            mu: friction.mu,
+            slope: friction.slope,
+            damping: Dampers::from_scenario(scenario),
+            loads: JournalLoads::from_scenario(scenario),
+        }
     }
 
-    fn coupling(&self, statics: &StaticProblem) -> Result<Coupling, ComplexError> {
+    /// The complex step's coupling at these parameters, with the static
+    /// state it linearises about. The static step runs at this μ for every
+    /// solve, with or without a slope (where N enters only as α N, eq. 21):
+    /// a state with a wheel lifting off is no state to linearise about, and
+    /// every command refuses it the same way.
+    fn coupling(&self, statics: &StaticProblem) -> Result<(Coupling, StaticContactForces), ComplexError> {
         if !(0.0..=2.0).contains(&self.mu) {
             return Err(ComplexError::FrictionOutOfRange(self.mu));
         }
         if let Some((group, value)) = self.damping.iter().find(|(_, c)| !(c.is_finite() && *c >= 0.0)) {
             return Err(ComplexError::BadDamping { key: group.key(), value });
         }
-        // N enters the linearised friction law only as α N (eq. 21): without
-        // a slope the static step at this μ is not needed (and may have no
-        // solution, e.g. lift-off at a large μ, without affecting the result).
-        let normal_force = if self.slope == 0.0 {
-            vec![0.0; 2]
-        } else {
-            statics.solve(self.mu).map_err(|source| ComplexError::Statics { mu: self.mu, source })?.normal.to_vec()
+        let forces = statics.solve(self.mu, &self.loads)?;
+        let coupling = Coupling {
+            mu: self.mu,
+            slope: self.slope,
+            damping: self.damping.coefficients().to_vec(),
+            normal_force: forces.normal.to_vec(),
         };
-        Ok(Coupling { mu: self.mu, slope: self.slope, damping: self.damping.coefficients().to_vec(), normal_force })
+        Ok((coupling, forces))
     }
 }
 
@@ -97,27 +114,85 @@ pub struct ComplexMode {
 }
 
 /// How a solve found its eigenvalues.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EigenMethod {
-    /// The undamped pencil's secular equation (`secular`).
+    /// The undamped pencil's secular equation (`qep::secular`).
     SecularEquation,
-    /// Dense QR of the linearised pencil (`complex`).
-    DenseQr,
+    /// With dampers: the secular equation of the change from the damped
+    /// base, diagonalised once per set of damper coefficients (`qep::diagonal`).
+    DampedSecularEquation,
+    /// Dense QR of the linearised pencil: the fast path's checks failed (or
+    /// its base is ill-conditioned), and this is the fallback.
+    DenseQrFallback,
 }
 
 impl std::fmt::Display for EigenMethod {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             EigenMethod::SecularEquation => "secular equation",
-            EigenMethod::DenseQr => "dense QR",
+            EigenMethod::DampedSecularEquation => "secular equation on the damped base",
+            EigenMethod::DenseQrFallback => "dense QR (fallback)",
         })
     }
 }
 
-/// The eigenpairs of one solve, most unstable first.
+/// Damped bases kept: the last damper settings solved (a study alternates
+/// between few).
+const DAMPED_BASES: usize = 2;
+
+/// What a band left out of a solve: the eigenvalues with Im λ ≥ 0 outside
+/// it (each conjugate pair once, real ones included), and those of them that
+/// grow, Re λ > [`GROWTH_FLOOR`] (a real one is a non-oscillatory divergence
+/// that no band shows).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct OutsideBand {
+    pub count: usize,
+    pub growing: usize,
+    /// Of the growing ones, how many are real.
+    pub growing_real: usize,
+    /// The growing one with the largest Re λ: Re λ, 1/s, and its frequency, Hz
+    /// (0 for a real one); both 0 when none grows.
+    pub largest_growth: f64,
+    pub largest_growth_hz: f64,
+}
+
+impl OutsideBand {
+    /// The line every report prints under its band table.
+    pub fn summary(&self, band: Band) -> String {
+        let growing = if self.growing == 0 {
+            "none growing".to_string()
+        } else {
+            format!(
+                "{} growing (Re lambda > 0, {} of them real), the largest Re lambda = {:.4e} 1/s at {:.2} Hz",
+                self.growing, self.growing_real, self.largest_growth, self.largest_growth_hz
+            )
+        };
+        format!("outside {band}: {} eigenvalues (Im lambda >= 0), {growing}", self.count)
+    }
+}
+
+/// Growth rates below this (1/s: a doubling in over ten minutes), below 1e-9
+/// |λ| or below 1e-7 of the spectrum's largest |λ| are the round-off of an
+/// undamped or rigid-body root (the wheelset's free spin leaves a pair at
+/// ±8e-4 1/s on the curved model), not a divergence.
+pub const GROWTH_FLOOR: f64 = 1e-3;
+
+/// The eigenpairs of one solve, most unstable first, with what the band left
+/// out and the static state the solve linearised about.
 pub struct Eigenpairs {
     pub pairs: Vec<(ComplexEigenvalue, Col<c64>)>,
+    pub outside: OutsideBand,
+    pub statics: StaticContactForces,
+    pub method: EigenMethod,
+}
+
+/// The eigenvalues of one solve in a band, most unstable first, with what
+/// the band left out and how they were found.
+#[derive(Clone, Debug)]
+pub struct BandEigenvalues {
+    pub in_band: Vec<ComplexEigenvalue>,
+    pub outside: OutsideBand,
     pub method: EigenMethod,
 }
 
@@ -136,26 +211,48 @@ pub struct Stability {
     rail_mass: [Mat<f64>; 2],
     statics: StaticProblem,
     speed: f64,
+    /// The damped pencils of the latest damper settings, each diagonalised
+    /// once (`None`: its base failed or is ill-conditioned, solve densely).
+    damped: Mutex<Vec<(Dampers, Option<Arc<DampedPencil>>)>>,
 }
 
 impl Stability {
+    /// The scenario's projection on all its normal modes.
     pub fn new(model: &Model, tied: &TiedSystem, analysis: &NormalModeAnalysis) -> Result<Self, EigenError> {
+        Self::with_projection(model, tied, analysis, model.scenario.analysis.projection, model.scenario.cutoff_omega2())
+    }
+
+    /// Another projection of the same normal modes, those with ω² ≤
+    /// `cutoff_omega2`: what the basis and the friction operator do to the
+    /// result, without new normal modes.
+    pub fn with_projection(
+        model: &Model,
+        tied: &TiedSystem,
+        analysis: &NormalModeAnalysis,
+        projection: Projection,
+        cutoff_omega2: f64,
+    ) -> Result<Self, EigenError> {
         let reduced = tied.friction.clone();
-        let mut basis = analysis.modes.clone();
-        if model.scenario.analysis.static_correction {
+        let mut basis = analysis.modes.below(cutoff_omega2);
+        if projection == Projection::Railmodes {
             // Below the lowest mode: the tied system keeps the wheelset's free spin at 0 Hz.
             let shift = -(2.0 * std::f64::consts::PI * 10.0f64).powi(2);
             let loads = reduced.directions(tied.reduction.reduced_len());
-            let extra = analysis.static_corrections(tied, &loads, shift)?;
+            let extra = analysis.static_corrections(tied, &basis, &loads, shift)?;
             basis.extend(extra);
         }
         let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| basis.project(&tied.rail_mass(model, rail)));
+        let operator = match projection {
+            Projection::Railmodes | Projection::Modes => FrictionOperator::Yuan,
+            Projection::Abaqus => FrictionOperator::Abaqus,
+        };
         Ok(Stability {
-            modal: ModalFriction::new(reduced, &tied.damping_groups, &basis),
+            modal: ModalFriction::new(reduced, &tied.damping_groups, &basis, operator),
             basis,
             rail_mass,
             statics: model.static_problem.clone(),
             speed: model.scenario.speed(),
+            damped: Mutex::new(Vec::new()),
         })
     }
 
@@ -166,25 +263,87 @@ impl Stability {
 
     /// The projected pencil for a set of parameters.
     pub fn pencil(&self, params: &SolveParameters) -> Result<QuadraticPencil, ComplexError> {
-        self.modal.pencil(&params.coupling(&self.statics)?)
+        self.modal.pencil(&params.coupling(&self.statics)?.0)
+    }
+
+    /// The static contact forces a solve at these parameters linearises about.
+    pub fn statics(&self, params: &SolveParameters) -> Result<StaticContactForces, ComplexError> {
+        Ok(params.coupling(&self.statics)?.1)
     }
 
     /// The full reduced (n − m) system of eq. (25) for a set of parameters,
     /// for checks and exports (the projection never forms it).
     pub fn reduced_system(&self, tied: &TiedSystem, params: &SolveParameters) -> Result<ReducedSystem, ComplexError> {
-        let coupling = params.coupling(&self.statics)?;
+        let (coupling, _) = params.coupling(&self.statics)?;
         self.modal.reduced().reduced_matrices(&tied.stiffness, &tied.mass, &tied.damping_groups, &coupling)
     }
 
     /// Eigenvalues with Im λ > 0 and f in `band` (Hz), most unstable first.
     pub fn eigenvalues(&self, params: &SolveParameters, band: Band) -> Result<Vec<ComplexEigenvalue>, ComplexError> {
-        let coupling = params.coupling(&self.statics)?;
-        let secular = self.modal.low_rank(&coupling)?.and_then(|pencil| pencil.eigenvalues());
-        let lambdas = match secular {
-            Some(lambdas) => lambdas,
-            None => quadratic_eigenvalues(&self.modal.pencil(&coupling)?)?,
+        Ok(self.band_eigenvalues(params, band)?.in_band)
+    }
+
+    /// [`eigenvalues`](Self::eigenvalues), with what the band left out and
+    /// how they were found.
+    pub fn band_eigenvalues(&self, params: &SolveParameters, band: Band) -> Result<BandEigenvalues, ComplexError> {
+        let (coupling, _) = params.coupling(&self.statics)?;
+        let (fast, method) = match self.modal.low_rank(&coupling)? {
+            Some(pencil) => (pencil.eigenvalues(), EigenMethod::SecularEquation),
+            None => {
+                let found = self.damped_change(params, &coupling)?.and_then(|(p, g, s)| p.eigenvalues(&g, &s));
+                (found, EigenMethod::DampedSecularEquation)
+            }
         };
-        Ok(self.in_band(&lambdas, band))
+        let (lambdas, method) = match fast {
+            Some(lambdas) => (lambdas, method),
+            None => (quadratic_eigenvalues(&self.modal.pencil(&coupling)?)?, EigenMethod::DenseQrFallback),
+        };
+        Ok(BandEigenvalues { in_band: self.in_band(&lambdas, band), outside: self.outside(&lambdas, band), method })
+    }
+
+    /// The damped pencil and the friction's gains and slope terms, or None
+    /// where the damped secular path is not taken: a base that cannot be used,
+    /// or the friction–velocity law on. With the law on, the damped secular
+    /// roots of the curved damped model miss the dense pencil (σ_min(Q(λ))
+    /// 0.02–7 at them against 2e-8–1e-5 at the dense QR's, in-band roots off
+    /// by 3e-6 to 7e-4 1/s, measured) although the same change agrees with
+    /// the dense QR to 2e-11 on random pencils with a rigid mode and a slope
+    /// 1e4 times larger (the unit tests): the cause is not found yet, so the
+    /// dense QR solves it.
+    #[allow(clippy::type_complexity)]
+    fn damped_change(
+        &self,
+        params: &SolveParameters,
+        coupling: &Coupling,
+    ) -> Result<Option<(Arc<DampedPencil>, Vec<f64>, Vec<f64>)>, ComplexError> {
+        let (gain, slope) = self.modal.friction_terms(coupling)?;
+        if slope.iter().any(|&s| s != 0.0) {
+            return Ok(None);
+        }
+        Ok(self.damped_pencil(params, coupling)?.map(|p| (p, gain, slope)))
+    }
+
+    /// The damped pencil of these damper coefficients: a kept one, or one
+    /// diagonalised now (None when its base cannot be used).
+    fn damped_pencil(
+        &self,
+        params: &SolveParameters,
+        coupling: &Coupling,
+    ) -> Result<Option<Arc<DampedPencil>>, ComplexError> {
+        let mut kept = self.damped.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, pencil)) = kept.iter().find(|(d, _)| *d == params.damping) {
+            return Ok(pencil.clone());
+        }
+        let pencil = match self.modal.damped_pencil(coupling) {
+            Ok(p) if p.condition() <= BASE_CONDITION => Some(Arc::new(p)),
+            Ok(_) | Err(ComplexError::Qep(QepError::NotConverged(_))) => None,
+            Err(e) => return Err(e),
+        };
+        if kept.len() == DAMPED_BASES {
+            kept.remove(0);
+        }
+        kept.push((params.damping, pencil.clone()));
+        Ok(pencil)
     }
 
     /// The eigenvalues of `lambdas` with Im λ > 0 and f in `band`, most
@@ -196,21 +355,50 @@ impl Stability {
         out
     }
 
+    /// What `band` leaves out of `lambdas`.
+    pub fn outside(&self, lambdas: &[c64], band: Band) -> OutsideBand {
+        let largest = lambdas.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+        let floor = |l: c64| (GROWTH_FLOOR + 1e-9 * l.norm()).max(1e-7 * largest);
+        let mut outside = OutsideBand::default();
+        for &l in lambdas {
+            let real = l.im.abs() <= 1e-9 * l.norm();
+            if !(real || (l.im > 0.0 && !band.contains(l.im / std::f64::consts::TAU))) {
+                continue;
+            }
+            outside.count += 1;
+            if l.re > floor(l) {
+                outside.growing += 1;
+                outside.growing_real += usize::from(real);
+                if l.re > outside.largest_growth {
+                    outside.largest_growth = l.re;
+                    outside.largest_growth_hz = if real { 0.0 } else { l.im / std::f64::consts::TAU };
+                }
+            }
+        }
+        outside
+    }
+
     /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),
     /// most unstable first, and how they were found. Undamped pencils take
     /// the secular equation (`secular`), O(k²); the dense QR of the
     /// linearisation, O(k³), is the fallback and the path for damped ones.
     pub fn eigenpairs(&self, params: &SolveParameters, band: Band) -> Result<Eigenpairs, ComplexError> {
-        let coupling = params.coupling(&self.statics)?;
+        let (coupling, statics) = params.coupling(&self.statics)?;
         let wanted = |l: c64| within(&self.describe(l), band);
-        let secular = self.modal.low_rank(&coupling)?.and_then(|pencil| pencil.eigenpairs(wanted));
-        let (pairs, method) = match secular {
-            Some(pairs) => (pairs, EigenMethod::SecularEquation),
-            None => (quadratic_eigenpairs(&self.modal.pencil(&coupling)?, wanted)?, EigenMethod::DenseQr),
+        let (fast, method) = match self.modal.low_rank(&coupling)? {
+            Some(pencil) => (pencil.eigenpairs(wanted), EigenMethod::SecularEquation),
+            None => {
+                let found = self.damped_change(params, &coupling)?.and_then(|(p, g, s)| p.eigenpairs(&g, &s, wanted));
+                (found, EigenMethod::DampedSecularEquation)
+            }
         };
-        let mut pairs: Vec<_> = pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
+        let (spectrum, method) = match fast {
+            Some(spectrum) => (spectrum, method),
+            None => (quadratic_eigenpairs(&self.modal.pencil(&coupling)?, wanted)?, EigenMethod::DenseQrFallback),
+        };
+        let mut pairs: Vec<_> = spectrum.pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
         pairs.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
-        Ok(Eigenpairs { pairs, method })
+        Ok(Eigenpairs { pairs, outside: self.outside(&spectrum.values, band), statics, method })
     }
 
     /// Share of each modal vector's kinetic energy in [high rail, low rail,
@@ -274,7 +462,7 @@ impl Stability {
         if let Some((_, eta)) = pairs.iter().find(|(_, eta)| eta.nrows() != k) {
             return Err(ComplexError::ModalLength { len: eta.nrows(), basis: k });
         }
-        let coupling = params.coupling(&self.statics)?;
+        let (coupling, _) = params.coupling(&self.statics)?;
         let w = pairs.len();
         // u = T Φ [Re η…, Im η…]: one matrix product (Φ is column-major; a
         // row-by-row sum would stride through all of it once per DOF).

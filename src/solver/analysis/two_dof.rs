@@ -12,6 +12,17 @@
 //! B = −[(k11 − μ k12)(m_w + m_r) + m_w (k22 + k_r) + μ m_w k12],
 //! C = (k11 − μ k12)(k22 + k_r) − k12 (k12 − μ k22).
 //! Flutter (complex s) sets in where B² = 4 A C, a quadratic in μ.
+//!
+//! ABAQUS's operator (`friction::FrictionOperator::Abaqus`) on the complete
+//! modal basis keeps M_t = diag(m_w, m_w + m_r) and reads ΔN of each mode at
+//! its own frequency: with Φ Ω² Φᵀ M_t = M_t⁻¹ K_t, the friction row becomes
+//! R_K − R_M M_t⁻¹ K_t = [k12 (1 − ρ), k22 − ρ (k22 + k_r)], ρ = m_w / (m_w + m_r),
+//! so K = [[k11 − μ k12 (1 − ρ), k12 − μ (k22 − ρ (k22 + k_r))], [k12, k22 + k_r]]
+//! and det(K − s M_t) = 0 is again a quadratic in s. It equals Yuan's: in
+//! general the two characteristic polynomials differ by
+//! μ (r_Mᵀ M_t⁻¹ d) det(K_t − s M_t) (matrix determinant lemma, with r_M the
+//! slave row's mass and d the slip direction), and here r_M = (0, m_w) is
+//! M-orthogonal to d = (1, 0). On the full model it is not.
 
 use faer::c64;
 
@@ -39,13 +50,24 @@ impl TwoDofModel {
         (a, b, c)
     }
 
+    /// (A, B, C) in s = −λ² with ABAQUS's operator (module doc).
+    pub fn abaqus_coefficients(&self, mu: f64) -> (f64, f64, f64) {
+        let mt = self.mw + self.mr;
+        let rho = self.mw / mt;
+        let k11 = self.k11 - mu * self.k12 * (1.0 - rho);
+        let k12 = self.k12 - mu * (self.k22 - rho * (self.k22 + self.kr));
+        let k22 = self.k22 + self.kr;
+        (self.mw * mt, -(k11 * mt + k22 * self.mw), k11 * k22 - k12 * self.k12)
+    }
+
     /// The four λ, as ± pairs.
     pub fn eigenvalues(&self, mu: f64) -> [c64; 4] {
-        let (a, b, c) = self.coefficients(mu);
-        let disc = c64::new(b * b - 4.0 * a * c, 0.0).sqrt();
-        let s = [(c64::new(-b, 0.0) + disc) / (2.0 * a), (c64::new(-b, 0.0) - disc) / (2.0 * a)];
-        let l = s.map(|s| (-s).sqrt());
-        [l[0], -l[0], l[1], -l[1]]
+        roots(self.coefficients(mu))
+    }
+
+    /// The four λ with ABAQUS's operator.
+    pub fn abaqus_eigenvalues(&self, mu: f64) -> [c64; 4] {
+        roots(self.abaqus_coefficients(mu))
     }
 
     /// Smallest μ > 0 with B(μ)² − 4 A C(μ) = 0: B = b0 + b1 μ and
@@ -61,6 +83,14 @@ impl TwoDofModel {
             .filter(|&m| m > 0.0)
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// λ = ±√(−s) for the two roots s of A s² + B s + C = 0.
+fn roots((a, b, c): (f64, f64, f64)) -> [c64; 4] {
+    let disc = c64::new(b * b - 4.0 * a * c, 0.0).sqrt();
+    let s = [(c64::new(-b, 0.0) + disc) / (2.0 * a), (c64::new(-b, 0.0) - disc) / (2.0 * a)];
+    let l = s.map(|s| (-s).sqrt());
+    [l[0], -l[0], l[1], -l[1]]
 }
 
 #[cfg(test)]
@@ -90,5 +120,26 @@ mod tests {
         }
         let at = m.eigenvalues(mu_c);
         assert!((at[0].im.abs() - at[2].im.abs()).abs() < 1e-3 * at[0].im.abs(), "{at:?}");
+    }
+
+    /// The ABAQUS-operator closed form against a dense eigen solve of its
+    /// 2 × 2 matrices built by hand: M_t⁻¹ K with K's friction row from the
+    /// modes' contact forces.
+    #[test]
+    fn abaqus_closed_form_matches_a_dense_eigen_solve() {
+        let m = TwoDofModel::CLASSROOM;
+        let rho = m.mw / (m.mw + m.mr);
+        for mu in [0.0, 0.3, 0.9] {
+            let mass = Mat::from_fn(2, 2, |i, j| [[m.mw, 0.0], [0.0, m.mw + m.mr]][i][j]);
+            let stiffness = Mat::from_fn(2, 2, |i, j| {
+                [[m.k11 - mu * m.k12 * (1.0 - rho), m.k12 - mu * (m.k22 - rho * (m.k22 + m.kr))], [m.k12, m.k22 + m.kr]]
+                    [i][j]
+            });
+            let s: Vec<c64> = mass.partial_piv_lu().solve(&stiffness).eigenvalues().unwrap();
+            for l in m.abaqus_eigenvalues(mu) {
+                let closest = s.iter().map(|s| (-(l * l) - s).norm() / s.norm()).fold(f64::INFINITY, f64::min);
+                assert!(closest < 1e-12, "μ = {mu}: λ = {l}, distance {closest:e}");
+            }
+        }
     }
 }

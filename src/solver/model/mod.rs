@@ -21,7 +21,7 @@ use crate::solver::model::constraints::LinearConstraint;
 use crate::solver::model::contact::{contact_frame, ContactFrame, Side};
 use crate::solver::model::elements::beam::{timoshenko_element, BeamSection};
 use crate::solver::model::section::RailProfile;
-use crate::solver::model::statics::{StaticContactForces, StaticProblem};
+use crate::solver::model::statics::StaticProblem;
 use crate::solver::model::track::{RailFrame, RailLayout};
 use crate::solver::model::wheelset::{build_wheelset, MeshControls, WheelsetGeometry, WheelsetMesh};
 use crate::solver::scenario::Scenario;
@@ -167,9 +167,8 @@ pub struct Model {
     /// DOFs held at zero: the translations of the rail ends (hinged).
     pub fixed_dofs: Vec<usize>,
     pub contacts: [ContactPair; 2],
-    /// The static contact forces at the scenario's μ, and the problem they
-    /// solve (for other μ).
-    pub statics: StaticContactForces,
+    /// The static step, solved at the μ of each solve (the forces belong to
+    /// a μ, not to the model).
     pub static_problem: StaticProblem,
     /// Every spring–damper to ground, as assembled.
     pub supports: Vec<GroundSupport>,
@@ -191,8 +190,27 @@ pub enum ModelError {
     Solid(#[from] crate::solver::model::elements::solid::SolidError),
     #[error("rail beam element: {0}")]
     Beam(#[from] crate::solver::model::elements::beam::BeamError),
-    #[error("static step: {0}")]
-    Statics(#[from] crate::solver::model::statics::StaticsError),
+}
+
+/// The shipped wheelset with the scenario's journal span.
+fn wheelset_geometry(scenario: &Scenario) -> Result<WheelsetGeometry, ModelError> {
+    let mut dimensions = WheelsetGeometry::default_freight()?.dimensions().clone();
+    dimensions.axle.journal_centre_span = scenario.suspension.journal_span;
+    Ok(WheelsetGeometry::from_dimensions(dimensions)?)
+}
+
+/// The wheels' contact points [left, right]: where the wheel profile's slope
+/// equals tan δ, at the bottom of each wheel.
+pub fn wheel_contact_points(scenario: &Scenario) -> Result<[DVec3; 2], ModelError> {
+    let geometry = wheelset_geometry(scenario)?;
+    let angles = [scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians()];
+    Ok([geometry.contact_point(Side::Left, angles[0])?, geometry.contact_point(Side::Right, angles[1])?])
+}
+
+/// The static step of a scenario, without meshing anything.
+pub fn static_problem(scenario: &Scenario) -> Result<StaticProblem, ModelError> {
+    let frames = [contact_frame(scenario, Side::Left)?, contact_frame(scenario, Side::Right)?];
+    Ok(StaticProblem::new(scenario, frames, wheel_contact_points(scenario)?))
 }
 
 impl Model {
@@ -201,13 +219,8 @@ impl Model {
         let section = profile.properties()?;
         let frames = [contact_frame(scenario, Side::Left)?, contact_frame(scenario, Side::Right)?];
         let angles = [scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians()];
-
-        // Wheel contact points: where the wheel profile's slope equals tan δ.
-        let mut dimensions = WheelsetGeometry::default_freight()?.dimensions().clone();
-        dimensions.axle.journal_centre_span = scenario.suspension.journal_span;
-        let geometry = WheelsetGeometry::from_dimensions(dimensions)?;
-        let wheel_points =
-            [geometry.contact_point(Side::Left, angles[0])?, geometry.contact_point(Side::Right, angles[1])?];
+        let geometry = wheelset_geometry(scenario)?;
+        let wheel_points = wheel_contact_points(scenario)?;
         let controls = MeshControls {
             circumferential_divisions: scenario.mesh.wheel_circumferential_divisions,
             element_size: scenario.mesh.wheel_element_size,
@@ -377,13 +390,7 @@ impl Model {
                 rail_offset: contact_offsets[i],
             }
         });
-        let journal_points = wheelset
-            .journal_axis_nodes
-            .each_ref()
-            .map(|nodes| nodes.iter().map(|&n| positions[n]).sum::<DVec3>() / nodes.len() as f64);
-        let static_problem =
-            StaticProblem { scenario: scenario.clone(), frames, contact_points: wheel_points, journal_points };
-        let statics = static_problem.solve(scenario.friction_at_slip().mu)?;
+        let static_problem = StaticProblem::new(scenario, frames, wheel_points);
 
         Ok(Model {
             scenario: scenario.clone(),
@@ -394,7 +401,6 @@ impl Model {
             matrices: assembler.finish(dampers),
             fixed_dofs,
             contacts,
-            statics,
             static_problem,
             supports,
             wheelset,

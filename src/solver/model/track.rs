@@ -59,8 +59,9 @@ pub struct RailLayout {
 impl RailLayout {
     /// Elements of equal length, at most `mesh.rail_element_length`, an even
     /// number of them so that the contact at x = 0 is a node. Sleepers every
-    /// `sleeper_spacing`, placed symmetrically so that the wheelset stands at
-    /// mid-span between two sleepers (our choice: the paper does not say).
+    /// `sleeper_spacing`, at x = (k + ½) spacing − `track.wheel_offset`: with
+    /// no offset the wheelset stands at mid-span between two sleepers and the
+    /// track is mirror-symmetric about x = 0 (the paper does not say where).
     pub fn new(scenario: &Scenario) -> Self {
         let t = &scenario.track;
         let length = t.rail_length;
@@ -70,8 +71,8 @@ impl RailLayout {
         let node_x: Vec<f64> = (0..=elements).map(|i| -length / 2.0 + i as f64 * h).collect();
         let half_count = ((length / 2.0 - t.sleeper_spacing / 2.0) / t.sleeper_spacing + 1e-9).floor() as i64;
         let mut supports = Vec::new();
-        for k in -half_count - 1..=half_count {
-            let x = (k as f64 + 0.5) * t.sleeper_spacing;
+        for k in -half_count - 2..=half_count + 1 {
+            let x = (k as f64 + 0.5) * t.sleeper_spacing - t.wheel_offset;
             if x.abs() >= length / 2.0 {
                 continue;
             }
@@ -110,6 +111,27 @@ mod tests {
         assert_eq!(layout.supports.len(), 60);
         assert!(layout.supports.iter().all(|s| s.nodes.len() == 3));
         assert!((layout.supports[0].x + 17.7).abs() < 1e-9);
+    }
+
+    /// The wheel offset moves the sleepers under the fixed wheelset: at 0.15 m
+    /// none is symmetric about x = 0 any more; at half a bay one stands under
+    /// the wheel and the layout is symmetric again.
+    #[test]
+    fn wheel_offset_shifts_the_sleepers_under_the_wheelset() {
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml"));
+        let with = |offset: f64| {
+            let s = Scenario::from_toml_str(text, "c", &[format!("track.wheel_offset={offset}")]).unwrap();
+            RailLayout::new(&s)
+        };
+        let symmetric = |l: &RailLayout| l.supports.iter().all(|a| l.supports.iter().any(|b| (a.x + b.x).abs() < 1e-9));
+        let shifted = with(0.15);
+        assert!(shifted.supports.iter().all(|s| s.nodes.len() == 3));
+        assert!(shifted.supports.iter().any(|s| (s.x - 0.15).abs() < 1e-9) && !symmetric(&shifted));
+        let over = with(0.3);
+        assert!(over.supports.iter().any(|s| s.x.abs() < 1e-9) && symmetric(&over));
+        assert!(symmetric(&with(0.0)));
+        let e = Scenario::from_toml_str(text, "c", &["track.wheel_offset=0.31".into()]).unwrap_err().to_string();
+        assert!(e.contains("track.wheel_offset") && e.contains("half a sleeper bay"), "{e}");
     }
 
     #[test]

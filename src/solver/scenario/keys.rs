@@ -8,8 +8,9 @@ use super::Scenario;
 /// How a key reaches the solver, which decides what a new value costs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
-    /// Friction (μ, the friction–velocity law) or a damper: enters only the
-    /// complex step's `SolveParameters`, so the normal modes are reused.
+    /// Friction (μ, the friction–velocity law), a damper or a journal load:
+    /// enters only the complex step's `SolveParameters`, so the normal modes
+    /// are reused.
     Solve,
     /// Anything else (stiffness, geometry, mesh, speed, …): a new model and
     /// new normal modes per value.
@@ -17,15 +18,17 @@ pub enum Role {
 }
 
 /// The role of a dotted scenario key: the keys that only
-/// `SolveParameters::from_scenario` reads (the friction law and the five
-/// damper groups of `Dampers::from_scenario`) are solve keys; the name
-/// is neither (it labels, it changes nothing).
+/// `SolveParameters::from_scenario` reads (the friction law, the five damper
+/// groups of `Dampers::from_scenario` and the journal loads of
+/// `JournalLoads::from_scenario`, which only the static step balances) are
+/// solve keys; the name changes nothing and counts as one too.
 pub fn role(key: &str) -> Role {
     let damper = matches!(
         key,
         "sleeper.c_v" | "sleeper.c_l" | "suspension.c_vertical" | "suspension.c_lateral" | "suspension.c_longitudinal"
     );
-    if damper || key == "name" || key.starts_with("friction.") {
+    let load = key.starts_with("suspension.force_");
+    if damper || load || key == "name" || key.starts_with("friction.") {
         Role::Solve
     } else {
         Role::Structural

@@ -98,6 +98,11 @@ pub struct Track {
     /// Rail cant (inclination of the rail towards the track centre), as a
     /// slope: 1/40 = 0.025.
     pub rail_cant: f64,
+    /// Where the wheelset stands in its sleeper bay: its distance along x
+    /// from the bay's mid-span, m (0: midway between two sleepers, where the
+    /// model is mirror-symmetric about the contact plane; sleeper_spacing / 2:
+    /// over a sleeper). The paper does not say.
+    pub wheel_offset: f64,
 }
 
 /// One sleeper support, per rail: totals spread over the rail nodes that sit
@@ -175,15 +180,28 @@ pub struct MeshSizes {
 pub struct Analysis {
     /// Normal modes are extracted up to this frequency, Hz.
     pub cutoff_hz: f64,
-    /// Complete the projection basis with the static responses to the
-    /// friction terms (residual flexibility). Off, the projection is on the
-    /// normal modes alone, as ABAQUS's complex frequency step does.
-    pub static_correction: bool,
+    /// The projection basis and operator of the complex step.
+    pub projection: Projection,
     /// Craig–Bampton reduction of the wheelset before the normal-mode solve:
     /// its fixed-interface modes up to this multiple of `cutoff_hz`, with the
     /// residual flexibility of the rest (`eigen::CraigBampton`). 0 solves the
     /// tied system whole.
     pub wheelset_cutoff_factor: f64,
+}
+
+/// How the complex step projects the friction-coupled system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Projection {
+    /// Ours: the tied normal modes plus the static responses to the friction
+    /// terms (residual flexibility), with ΔN from Yuan's eliminated rows.
+    Railmodes,
+    /// The normal modes alone, Yuan's rows.
+    Modes,
+    /// ABAQUS's *COMPLEX FREQUENCY as the paper ran it: the normal modes alone,
+    /// the mass unchanged and the friction a stiffness μ F P, with P the
+    /// contact force of each normal mode at its own frequency.
+    Abaqus,
 }
 
 /// Every input of one analysis. Field names are the dotted keys of `--set`.
@@ -263,6 +281,7 @@ impl Scenario {
         let finite = [
             ("suspension.force_lateral_left", self.suspension.force_lateral_left),
             ("suspension.force_lateral_right", self.suspension.force_lateral_right),
+            ("track.wheel_offset", self.track.wheel_offset),
         ];
         let field = |f: &str, m: String| Err(ScenarioError::Field { field: f.into(), message: m });
         for (name, v) in positive.iter().chain(&non_negative).chain(&finite) {
@@ -323,6 +342,16 @@ impl Scenario {
         }
         if self.track.sleeper_width >= self.track.sleeper_spacing {
             return field("track.sleeper_width", "must be smaller than track.sleeper_spacing".into());
+        }
+        if self.track.wheel_offset.abs() > self.track.sleeper_spacing / 2.0 {
+            return field(
+                "track.wheel_offset",
+                format!(
+                    "must lie within half a sleeper bay, |offset| <= sleeper_spacing/2 = {} m, got {}",
+                    self.track.sleeper_spacing / 2.0,
+                    self.track.wheel_offset
+                ),
+            );
         }
         if self.mesh.rail_element_length > self.track.sleeper_spacing / 2.0 {
             return field("mesh.rail_element_length", "must be at most half the sleeper spacing".into());

@@ -69,7 +69,18 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) -> Option<SessionAction> {
                 cols[1].label("μ sweep: computing in the background…");
             }
             Some(points) => {
-                cols[1].label("μ sweep: ζ of every mode in the band against μ");
+                let missing: Vec<&crate::viewer::live::SweepPoint> = points.iter().filter(|p| p.no_state.is_some()).collect();
+                match (missing.first(), missing.last()) {
+                    (Some(first), Some(last)) => cols[1]
+                        .label(format!(
+                            "μ sweep: ζ of every mode in the band against μ; no static state at {} of the μ ({} … {}): a wheel lifts off",
+                            missing.len(),
+                            first.mu,
+                            last.mu
+                        ))
+                        .on_hover_text(first.no_state.clone().unwrap_or_default()),
+                    _ => cols[1].label("μ sweep: ζ of every mode in the band against μ"),
+                };
                 let series: Vec<[f64; 2]> =
                     points.iter().flat_map(|p| p.eigenvalues.iter().map(move |e| [p.mu, e.damping_ratio])).collect();
                 Plot::new("mu sweep")

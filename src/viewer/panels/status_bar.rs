@@ -44,6 +44,23 @@ impl StatusBar {
                     sol.solution.eigenvalues.len(),
                     sol.solution.eigenvalues.iter().filter(|e| e.damping_ratio < session.zeta).count()
                 ));
+                let outside = &sol.solution.outside;
+                let growing = if outside.growing == 0 {
+                    format!("{} outside the band, none growing", outside.count)
+                } else {
+                    format!(
+                        "{} outside the band, {} growing (largest Re λ {:.3e} 1/s at {:.0} Hz)",
+                        outside.count, outside.growing, outside.largest_growth, outside.largest_growth_hz
+                    )
+                };
+                let text = ui.label(growing);
+                if outside.growing > 0 {
+                    text.on_hover_text("eigenvalues with Re λ > 0 that the band does not show (real ones included)");
+                }
+                if let Some(warning) = sol.solution.statics.roll_warning() {
+                    ui.colored_label(egui::Color32::from_rgb(200, 120, 0), "static state does not close")
+                        .on_hover_text(warning);
+                }
             }
             if let Some(mode) = &session.shape {
                 let [h, l, w] = mode.location.to_array();

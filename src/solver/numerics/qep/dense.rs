@@ -4,7 +4,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{c64, Col, Mat};
 
-use super::{check_traces, QepError, QuadraticPencil, RESIDUAL_TOLERANCE};
+use super::{check_traces, QepError, QuadraticPencil, Spectrum, RESIDUAL_TOLERANCE};
 
 /// The pencil as a standard eigenproblem. Without damping the k × k M⁻¹K,
 /// whose eigenvalues are s = −λ² with the same eigenvectors η; otherwise the
@@ -23,13 +23,13 @@ enum Linearized {
 /// eigenvectors x = D y. faer's QR does not balance, and on the damped
 /// curved model's companion matrix (scales from 0.25 to 2.7e8) its
 /// iteration stalled: μ = 0.7 did not finish in 26 min; balanced, 22 s.
-struct Balanced {
-    matrix: Mat<f64>,
+pub(super) struct Balanced {
+    pub(super) matrix: Mat<f64>,
     scale: Vec<f64>,
 }
 
 impl Balanced {
-    fn new(mut a: Mat<f64>) -> Balanced {
+    pub(super) fn new(mut a: Mat<f64>) -> Balanced {
         let n = a.nrows();
         let mut scale = vec![1.0; n];
         let mut changed = true;
@@ -63,7 +63,7 @@ impl Balanced {
     }
 
     /// The eigenvector x = D y of the original matrix, first `y.nrows()` entries.
-    fn restore(&self, y: faer::ColRef<'_, c64>) -> Col<c64> {
+    pub(super) fn restore(&self, y: faer::ColRef<'_, c64>) -> Col<c64> {
         Col::from_fn(y.nrows(), |i| y[i] * self.scale[i])
     }
 }
@@ -88,23 +88,30 @@ fn linearize(p: &QuadraticPencil) -> Result<Linearized, QepError> {
         return Ok(Linearized::Undamped(Balanced::new(mk)));
     }
     let mc = lu.solve(&p.damping);
-    let gamma = match (mk.norm_l2() / (k as f64).sqrt()).sqrt() {
+    let (companion, _) = companion(k, mk.norm_l2(), |i, j| mk[(i, j)], |i, j| mc[(i, j)]);
+    Ok(Linearized::Damped { companion: Balanced::new(companion), k })
+}
+
+/// The companion matrix [[0, γI], [−K̂/γ, −Ĉ]] (state [γx; λx]) of the monic
+/// pencil λ² I + λ Ĉ + K̂, and γ = √(size / √k), from a norm of K̂ so that
+/// its two block rows have like scales (γ = 1 where that is not finite or zero).
+pub(super) fn companion(
+    k: usize,
+    size: f64,
+    stiffness: impl Fn(usize, usize) -> f64,
+    damping: impl Fn(usize, usize) -> f64,
+) -> (Mat<f64>, f64) {
+    let gamma = match (size / (k as f64).sqrt().max(1.0)).sqrt() {
         g if g.is_finite() && g > 0.0 => g,
         _ => 1.0,
     };
-    let companion = Mat::from_fn(2 * k, 2 * k, |i, j| match (i < k, j < k) {
+    let matrix = Mat::from_fn(2 * k, 2 * k, |i, j| match (i < k, j < k) {
         (true, true) => 0.0,
-        (true, false) => {
-            if j - k == i {
-                gamma
-            } else {
-                0.0
-            }
-        }
-        (false, true) => -mk[(i - k, j)] / gamma,
-        (false, false) => -mc[(i - k, j - k)],
+        (true, false) => f64::from(j - k == i) * gamma,
+        (false, true) => -stiffness(i - k, j) / gamma,
+        (false, false) => -damping(i - k, j - k),
     });
-    Ok(Linearized::Damped { companion: Balanced::new(companion), k })
+    (matrix, gamma)
 }
 
 /// Eigenvalues λ of (M λ² + C λ + K) φ = 0: without damping from the k × k
@@ -125,48 +132,47 @@ pub fn quadratic_eigenvalues(p: &QuadraticPencil) -> Result<Vec<c64>, QepError> 
     }
 }
 
-/// The eigenvalues λ that `wanted` selects, each with its right eigenvector
-/// η (unit 2-norm), from one dense eigendecomposition of the linearisation
+/// All eigenvalues, and those that `wanted` selects each with its right
+/// eigenvector η (unit 2-norm), from one dense eigendecomposition of the linearisation
 /// (values and vectors cost about 1.5–2 times the values alone). The
 /// spectrum is checked against the traces and every returned pair by its
 /// residual; a pair that fails it gets its vector by inverse iteration.
-pub fn quadratic_eigenpairs(
-    p: &QuadraticPencil,
-    wanted: impl Fn(c64) -> bool,
-) -> Result<Vec<(c64, Col<c64>)>, QepError> {
+pub fn quadratic_eigenpairs(p: &QuadraticPencil, wanted: impl Fn(c64) -> bool) -> Result<Spectrum, QepError> {
     let unit = |v: Col<c64>| {
         let norm = v.norm_l2();
         Col::from_fn(v.nrows(), |i| v[i] / norm)
     };
-    let pairs: Vec<(c64, Col<c64>)> = match linearize(p)? {
+    let (values, pairs): (Vec<c64>, Vec<(c64, Col<c64>)>) = match linearize(p)? {
         Linearized::Undamped(mk) => {
             let evd = mk.matrix.eigen().map_err(not_converged)?;
             let squares: Vec<c64> = (0..mk.matrix.nrows()).map(|j| evd.S()[j]).collect();
             check_spectrum(&mk.matrix, &squares)?;
-            squares
+            let roots: Vec<(usize, c64)> =
+                squares.iter().enumerate().flat_map(|(j, &s)| square_roots(s).map(|l| (j, l))).collect();
+            let pairs = roots
                 .iter()
-                .enumerate()
-                .flat_map(|(j, &s)| square_roots(s).map(|l| (j, l)))
-                .filter(|&(_, l)| wanted(l))
-                .map(|(j, l)| (l, unit(mk.restore(evd.U().col(j)))))
-                .collect()
+                .filter(|&&(_, l)| wanted(l))
+                .map(|&(j, l)| (l, unit(mk.restore(evd.U().col(j)))))
+                .collect();
+            (roots.into_iter().map(|(_, l)| l).collect(), pairs)
         }
         Linearized::Damped { companion, k } => {
             let evd = companion.matrix.eigen().map_err(not_converged)?;
             let values: Vec<c64> = (0..2 * k).map(|j| evd.S()[j]).collect();
             check_spectrum(&companion.matrix, &values)?;
             // z = [γη; λη]: the upper half is η up to scale.
-            (0..2 * k)
+            let pairs = (0..2 * k)
                 .filter(|&j| wanted(values[j]))
                 .map(|j| (values[j], unit(companion.restore(evd.U().col(j).subrows(0, k)))))
-                .collect()
+                .collect();
+            (values, pairs)
         }
     };
     // A vector of a close pair (the two rails' twin modes) can come out of
     // the back-substitution with a backward error far above round-off; it
     // is recomputed by inverse iteration, which checks its own residual.
     let residual = residuals(p, &pairs);
-    pairs
+    let pairs = pairs
         .into_iter()
         .zip(residual)
         .map(|((lambda, eta), r)| {
@@ -176,7 +182,8 @@ pub fn quadratic_eigenpairs(
                 quadratic_eigenvector(p, lambda).map(|eta| (lambda, eta))
             }
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok(Spectrum { values, pairs })
 }
 
 /// ±√(−s): the two λ of one eigenvalue s of M⁻¹K.

@@ -6,12 +6,17 @@
 //!   companion form with it).
 //! - [`secular`]: a pencil that is diagonal plus low rank (no dampers), by the roots of its secular
 //!   equation.
+//! - [`diagonal`]: a damped pencil as a low-rank change of a symmetric base diagonalised once, by
+//!   the roots of the secular equation in the base's eigenvectors.
+mod aberth;
 pub mod dense;
+pub mod diagonal;
 pub mod secular;
 
-use faer::{c64, Mat};
+use faer::{c64, Col, Mat};
 
 pub use dense::{quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector};
+pub use diagonal::DampedPencil;
 pub use secular::LowRankPencil;
 
 /// The projected quadratic eigenproblem (M λ² + C λ + K) φ = 0.
@@ -19,6 +24,14 @@ pub struct QuadraticPencil {
     pub mass: Mat<f64>,
     pub damping: Mat<f64>,
     pub stiffness: Mat<f64>,
+}
+
+/// Every eigenvalue of a pencil, and the eigenpairs a selection asked for
+/// (η of unit 2-norm): a solver that filters keeps what it left out in view.
+#[derive(Clone, Debug)]
+pub struct Spectrum {
+    pub values: Vec<c64>,
+    pub pairs: Vec<(c64, Col<c64>)>,
 }
 
 /// Why a quadratic eigen solve could not deliver its result.

@@ -27,37 +27,9 @@ use faer::linalg::solvers::Solve;
 use faer::{c64, Col, Mat};
 use rayon::prelude::*;
 
-use super::{check_traces, RESIDUAL_TOLERANCE};
+use super::aberth::{self, Scales, FLOOR, START_GAP, START_OFFSET};
+use super::{check_traces, Spectrum, RESIDUAL_TOLERANCE};
 
-/// Sweeps of the iteration before it counts as not converged (from the
-/// first-order start points a few sweeps suffice; coalescing pairs take
-/// longer).
-const MAX_SWEEPS: usize = 100;
-/// A root is converged when its Aberth correction is below this, relative to
-/// |λ| + `FLOOR` ω_max...
-const CONVERGED: f64 = 1e-14;
-/// ... or below this and no smaller than the sweep before: the points of a
-/// cluster of nearly equal roots (the two rails' twin modes) wander at the
-/// rounding level of the evaluation, ~1e-12 relative...
-const STAGNATED: f64 = 1e-10;
-/// ... provided the step is below this fraction of the distance to the
-/// nearest other point: two points still separating onto a close pair of
-/// roots (on the curved model, a twin pair of rail modes at 444.56 Hz that
-/// friction barely touches, 2e-9 apart) took steps of a third of their
-/// distance, growing from below `STAGNATED`, and stopped 4e-5 off both.
-const SETTLED: f64 = 1e-3;
-/// The scale below which |λ| counts as zero (rigid-body modes at round-off).
-const FLOOR: f64 = 1e-6;
-/// Start points leave their first-order estimates by this, relative to
-/// ω_j² + `FLOOR`² ω²_max in ω², alternately up and down: start points with
-/// the symmetry of the roots would keep the iteration on it, where it cannot
-/// reach a flutter pair...
-const START_OFFSET: f64 = 1e-6;
-/// ... but by no more than this fraction of the distance to the nearest
-/// other estimate: two points much farther from their roots than the roots
-/// are apart move as one towards a double root, a third closer per sweep,
-/// before they separate.
-const START_GAP: f64 = 0.1;
 /// A vector with a backward error above this is refined by inverse iteration
 /// (a backward-stable dense solve gives ~1e-13).
 const ACCURATE: f64 = 1e-12;
@@ -113,11 +85,13 @@ impl LowRankPencil {
         self.secular()?.roots()
     }
 
-    /// The eigenvalues λ that `wanted` selects with their right eigenvectors
-    /// (unit 2-norm), or None if a root or a vector failed its check.
-    pub fn eigenpairs(&self, wanted: impl Fn(c64) -> bool + Sync) -> Option<Vec<(c64, Col<c64>)>> {
+    /// All 2k eigenvalues, and those that `wanted` selects with their right
+    /// eigenvectors (unit 2-norm), or None if a root or a vector failed its
+    /// check.
+    pub fn eigenpairs(&self, wanted: impl Fn(c64) -> bool + Sync) -> Option<Spectrum> {
         let secular = self.secular()?;
-        let chosen: Vec<c64> = secular.roots()?.into_iter().filter(|&l| wanted(l)).collect();
+        let values = secular.roots()?;
+        let chosen: Vec<c64> = values.iter().copied().filter(|&l| wanted(l)).collect();
         let norms = self.frobenius_norms();
         let error = |l: c64, eta: &Col<c64>| self.backward_error(l, eta, norms);
         let secular_vectors: Vec<Option<(Col<c64>, f64)>> = chosen
@@ -176,7 +150,7 @@ impl LowRankPencil {
             }
             pairs.push((l, eta));
         }
-        Some(pairs)
+        Some(Spectrum { values, pairs })
     }
 
     /// The mode j, unclaimed on this side, with ω_j² nearest −λ².
@@ -321,57 +295,19 @@ impl Secular<'_> {
     /// The Aberth correction of root i: N / (1 − N Σ_{l≠i} 1/(z_i − z_l)),
     /// N = p/p' with p'/p = Σ_j 2λ/(λ² + ω_j²) + tr(E⁻¹E') (Jacobi's formula).
     fn correction(&self, z: &[c64], i: usize) -> c64 {
-        let l = z[i];
-        let (e, de, log_q) = self.at(l);
-        let trace: c64 = {
-            let x = e.partial_piv_lu().solve(&de);
-            (0..self.r).map(|a| x[(a, a)]).sum()
-        };
-        let log_derivative = trace + log_q;
-        if !log_derivative.is_finite() {
-            // λ on a pole (an untouched mode's root, where Newton lands
-            // exactly) or E(λ) singular: a root either way; the traces and
-            // the vectors' residuals check it.
-            return c64::new(0.0, 0.0);
-        }
-        let newton = c64::new(1.0, 0.0) / log_derivative;
-        let repulsion: c64 =
-            z.iter().enumerate().filter(|&(o, _)| o != i).map(|(_, &zo)| c64::new(1.0, 0.0) / (l - zo)).sum();
-        newton / (c64::new(1.0, 0.0) - newton * repulsion)
+        let (e, de, log_q) = self.at(z[i]);
+        let x = e.partial_piv_lu().solve(&de);
+        aberth::correction((0..self.r).map(|a| x[(a, a)]).sum::<c64>() + log_q, z, i)
     }
 
     /// All 2k roots λ, or None if the iteration did not converge or the
     /// roots miss the traces.
     fn roots(&self) -> Option<Vec<c64>> {
-        let mut z = self.start_points();
-        let n = z.len();
         let floor = FLOOR * self.scale;
-        let mut converged = vec![false; n];
-        let mut previous = vec![f64::INFINITY; n];
-        for _ in 0..MAX_SWEEPS {
-            let corrections: Vec<Option<c64>> =
-                (0..n).into_par_iter().map(|i| (!converged[i]).then(|| self.correction(&z, i))).collect();
-            for (i, correction) in corrections.into_iter().enumerate() {
-                let Some(w) = correction else { continue };
-                if !w.is_finite() {
-                    return None;
-                }
-                z[i] -= w;
-                let (size, scale) = (w.norm(), z[i].norm() + floor);
-                let settled = || {
-                    let nearest =
-                        (0..n).filter(|&o| o != i).map(|o| (z[o] - z[i]).norm()).fold(f64::INFINITY, f64::min);
-                    size <= SETTLED * nearest
-                };
-                converged[i] =
-                    size <= CONVERGED * scale || (size <= STAGNATED * scale && size >= previous[i] && settled());
-                previous[i] = size;
-            }
-            if converged.iter().all(|&c| c) {
-                return self.matches_traces(&z).then_some(z);
-            }
-        }
-        None
+        let z = aberth::roots(self.start_points(), Scales { floor, stagnation_floor: floor }, |z, i| {
+            self.correction(z, i)
+        })?;
+        self.matches_traces(&z).then_some(z)
     }
 
     /// Two start points per mode from first-order estimates: s_j = ω_j² +
@@ -591,7 +527,7 @@ mod tests {
     /// `complex`, without which the QR's error ε ω²_max swamps the low roots),
     /// and with a close, weakly touched pair. (The pair here converges with or
     /// without `SETTLED`; the case that needed it, on the curved model, is
-    /// `tests/mechanism.rs::secular_equation_equals_dense_qr_on_the_curved_model`.)
+    /// `tests/it/mechanism.rs::secular_equation_equals_dense_qr_on_the_curved_model`.)
     #[test]
     fn secular_roots_equal_dense_qr_eigenvalues() {
         for (with_slope, weak_twins) in [(false, false), (true, false), (false, true), (true, true)] {
@@ -637,7 +573,7 @@ mod tests {
         for with_slope in [false, true] {
             let p = pencil(with_slope);
             let [mass, damping, stiffness] = dense(&p);
-            let pairs = p.eigenpairs(|l| l.im > 0.0).expect("every pair passes");
+            let pairs = p.eigenpairs(|l| l.im > 0.0).expect("every pair passes").pairs;
             assert_eq!(pairs.len(), p.size());
             let norms = [&mass, &damping, &stiffness].map(|a| a.norm_l2());
             for (l, eta) in &pairs {

@@ -1,0 +1,146 @@
+//! `railmodes bench`: the complex step's costs side by side in one run, on
+//! one set of normal modes (so the ratios compare like with like on a
+//! shared, noisy machine): the undamped μ re-solve, the damped μ re-solve by
+//! the damped secular equation, the damped dense QR, a damper change (a new
+//! base), and the per-step cost of a sweep (eigenpairs, as `sweep` needs for
+//! its MAC tracking). Medians of interleaved repeats, with the method each
+//! path took.
+
+use std::time::{Duration, Instant};
+
+use clap::Args;
+
+use super::{BandArgs, CliError, ScenarioArgs};
+use crate::solver::analysis::friction::ComplexError;
+use crate::solver::analysis::stability::{EigenMethod, SolveParameters, Stability};
+use crate::solver::analysis::timings::Timings;
+use crate::solver::analysis::{Analysis, AnalysisError};
+use crate::solver::model::assembly::Dampers;
+use crate::solver::numerics::qep::quadratic_eigenvalues;
+use crate::solver::scenario::Scenario;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// The scenario whose normal modes every path shares; its dampers are
+    /// the damped paths' (the curved damped one by default).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub band: BandArgs,
+    /// Repeats of every path (interleaved; the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+}
+
+/// One timed path: its name, the wall time of each repeat, the method the
+/// last repeat took.
+struct Path {
+    name: &'static str,
+    times: Vec<Duration>,
+    method: Option<EigenMethod>,
+}
+
+impl Path {
+    fn median(&self) -> f64 {
+        let mut t: Vec<f64> = self.times.iter().map(Duration::as_secs_f64).collect();
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    }
+
+    fn range(&self) -> (f64, f64) {
+        let t = self.times.iter().map(Duration::as_secs_f64);
+        (t.clone().fold(f64::INFINITY, f64::min), t.fold(0.0, f64::max))
+    }
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), CliError> {
+    if args.repeats == 0 {
+        return Err(CliError::argument("--repeats", "must be at least 1"));
+    }
+    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let band = args.band.checked(&scenario)?;
+    let damped = SolveParameters::from_scenario(&scenario);
+    if damped.damping == Dampers::NONE {
+        return Err(CliError::argument(
+            "--scenario",
+            format!("{} has no damper: the damped paths need one (e.g. assets/curved-r300-damped.toml)", scenario.name),
+        ));
+    }
+    let undamped = SolveParameters { damping: Dampers::NONE, ..damped };
+    let mut timings = Timings::default();
+    say!("normal modes of {} (once) ...", scenario.name);
+    let analysis = Analysis::run_timed(&scenario, &mut timings)?;
+    let stability = &analysis.stability;
+    say!(
+        "{} normal modes; timing {} repeats of each path, μ moving each repeat\n",
+        analysis.normal.frequencies_hz().len(),
+        args.repeats
+    );
+
+    // A damper change each repeat: the damped coefficients scaled, so that
+    // no kept base serves it.
+    let rescaled = |r: usize| {
+        let mut d = damped.damping;
+        for (group, c) in damped.damping.iter() {
+            d[group] = c * (1.0 + 0.01 * (r + 1) as f64);
+        }
+        d
+    };
+    let mut paths: Vec<Path> = [
+        "undamped μ re-solve, band eigenvalues",
+        "undamped sweep step, band eigenpairs",
+        "damped μ re-solve, band eigenvalues",
+        "damped sweep step, band eigenpairs",
+        "damped dense QR, all eigenvalues",
+        "damper change (new base), band eigenvalues",
+    ]
+    .into_iter()
+    .map(|name| Path { name, times: Vec::new(), method: None })
+    .collect();
+    // Prime the kept damped base (its one dense QR), as a μ slider does on
+    // its first move; the damper-change path times a new one every repeat.
+    stability.band_eigenvalues(&damped, band).map_err(AnalysisError::from)?;
+    for r in 0..args.repeats {
+        let mu = damped.mu * (0.9 + 0.2 * r as f64 / args.repeats as f64);
+        let (u, d) = (SolveParameters { mu, ..undamped }, SolveParameters { mu, ..damped });
+        let changed = SolveParameters { damping: rescaled(r), ..d };
+        time(&mut paths[0], || stability.band_eigenvalues(&u, band).map(|b| Some(b.method)))
+            .map_err(AnalysisError::from)?;
+        time(&mut paths[1], || stability.eigenpairs(&u, band).map(|p| Some(p.method))).map_err(AnalysisError::from)?;
+        time(&mut paths[2], || stability.band_eigenvalues(&d, band).map(|b| Some(b.method)))
+            .map_err(AnalysisError::from)?;
+        time(&mut paths[3], || stability.eigenpairs(&d, band).map(|p| Some(p.method))).map_err(AnalysisError::from)?;
+        time(&mut paths[4], || dense_values(stability, &d)).map_err(AnalysisError::from)?;
+        time(&mut paths[5], || stability.band_eigenvalues(&changed, band).map(|b| Some(b.method)))
+            .map_err(AnalysisError::from)?;
+    }
+    say!("{:<46} {:>10} {:>21}  method", "path", "median [s]", "min–max [s]");
+    for p in &paths {
+        let (low, high) = p.range();
+        let method = p.method.map_or("dense QR".to_string(), |m| format!("{m:?}"));
+        say!("{:<46} {:>10.4} {:>10.4}–{:<10.4}  {method}", p.name, p.median(), low, high);
+    }
+    let ratio = |a: usize, b: usize| paths[a].median() / paths[b].median();
+    say!("\nratios of medians:");
+    say!("  damped / undamped μ re-solve (eigenvalues): {:.2}", ratio(2, 0));
+    say!("  damped / undamped sweep step (eigenpairs):  {:.2}", ratio(3, 1));
+    say!("  damped dense QR / damped μ re-solve:        {:.2}", ratio(4, 2));
+    say!("  damper change / damped μ re-solve:          {:.2}", ratio(5, 2));
+    Ok(())
+}
+
+/// Times one repeat of a path and keeps the method it reports.
+fn time<E>(path: &mut Path, f: impl FnOnce() -> Result<Option<EigenMethod>, E>) -> Result<(), E> {
+    let clock = Instant::now();
+    let method = f()?;
+    path.times.push(clock.elapsed());
+    path.method = method;
+    Ok(())
+}
+
+/// The dense QR of the whole damped pencil (what every damped step cost
+/// before the damped secular path).
+fn dense_values(stability: &Stability, params: &SolveParameters) -> Result<Option<EigenMethod>, ComplexError> {
+    quadratic_eigenvalues(&stability.pencil(params)?)?;
+    Ok(None)
+}

@@ -1,0 +1,682 @@
+//! The damped friction pencil as a low-rank change of a base diagonalised
+//! once: with dampers, a new μ or slope costs O(k² r) instead of the dense
+//! QR's O(k³).
+//!
+//! ## The base
+//! Without friction the projected pencil is symmetric,
+//!   Q₀(λ) = λ² I + λ C₀ + Ω²  (C₀ the modal damping, symmetric),
+//! and its companion matrix A₀ = [[0, γI], [−Ω²/γ, −C₀]] (state z = [γx; λx])
+//! is diagonalised once by dense QR: A₀ = Z Λ Z⁻¹. The symmetry gives Z⁻¹
+//! without an inverse: the left eigenvector of λ_j is
+//! ℓ_j = [x_jᵀ (C₀ + λ_j I) / γ, x_jᵀ], with ℓ_j z_j = n_j = x_jᵀ (C₀ + 2λ_j I) x_j
+//! (transposes, not conjugates). A small n_j against ‖ℓ_j‖ ‖z_j‖ is an
+//! ill-conditioned eigenvalue (a near coalescence of an overdamped pair):
+//! such a base is refused ([`BASE_CONDITION`]) and the caller solves densely.
+//!
+//! ## The change
+//! With friction the pencil is M λ² + C λ + K with
+//!   M = I − U R_M,  C = C₀ + F S Fᵀ − U R_C,  K = Ω² − U R_K,  U = F diag(g),
+//! F the friction influence (k × m), R_X the contacts' rows (m × k), g the
+//! gains μ G⁻¹ and S the slope terms per contact. By Woodbury, with
+//! H = (I − R_M U)⁻¹, its companion matrix is A = A₀ + B Dᵀ,
+//!   B = [0; [U H, F]],
+//!   Dᵀ z = [−(R_M Ω² − R_K) z_u / γ − (R_M (C₀ + F S Fᵀ) − R_C) z_l; −S Fᵀ z_l],
+//! of rank r = m (2m with a slope). In the base's eigenvectors
+//! Z⁻¹ A Z = Λ + b̃ d̃ᵀ with b̃_j = x_jᵀ [U H, F] / n_j and d̃ᵀ_j = Dᵀ z_j, a
+//! diagonal plus rank r: the eigenvalues are the 2k roots of
+//!   f(λ) = Π_j (λ − λ_j) · det E(λ),  E(λ) = I − Σ_j d̃ᵀ_j b̃_j / (λ − λ_j),
+//! found together by the Ehrlich–Aberth iteration as in `secular`, and the
+//! eigenvector of a root is η = Σ_j x_j (b̃_j c) / (λ − λ_j) with E(λ) c = 0.
+//! The roots are checked against the traces of Λ + b̃ d̃ᵀ and every pair by its
+//! backward error on the pencil itself; a failed check returns `None`.
+
+use faer::linalg::solvers::Solve;
+use faer::{c64, Col, Mat};
+use rayon::prelude::*;
+
+use super::aberth::{self, Scales, FLOOR, START_GAP, START_OFFSET};
+use super::dense::{companion, Balanced};
+use super::{check_traces, QepError, Spectrum};
+
+/// The stagnation floor of the iteration, relative to the largest |λ_j|: the
+/// wheelset's free spin leaves a pair of roots near 0 (±1e-3 1/s at μ 0.4,
+/// ±5.2e-4 at μ 0.8), a near double root whose points wander at ~2e-9 (μ 0.4)
+/// to ~2.8e-8 (μ 0.8) on the curved damped model, where a root of the band is
+/// fixed to 1e-12 relative.
+const STAGNATION_FLOOR: f64 = 1e-2;
+/// The largest eigenvalue condition number ‖ℓ_j‖ ‖z_j‖ / |n_j| a base may
+/// have: its eigenvalues carry errors of about this times the rounding unit
+/// (2e-10 here), and at an exact coalescence it reaches 1/√ε ≈ 7e7.
+pub const BASE_CONDITION: f64 = 1e6;
+
+/// The backward error every returned pair must reach: the undamped secular
+/// path's accuracy, not the dense solver's guard (`RESIDUAL_TOLERANCE`, 1e-8):
+/// a fast path that misses it falls back to the dense QR.
+const PAIR_TOLERANCE: f64 = 1e-10;
+
+/// The base pencil Q₀, diagonalised.
+struct DiagonalBase {
+    omega2: Vec<f64>,
+    /// C₀, k × k.
+    damping: Mat<f64>,
+    /// λ_j, 2k.
+    lambda: Vec<c64>,
+    /// x_j (unit 2-norm), k × 2k.
+    x: Mat<c64>,
+    /// C₀ x_j, k × 2k.
+    damped_x: Mat<c64>,
+    /// n_j = x_jᵀ (C₀ + 2λ_j I) x_j.
+    norm: Vec<c64>,
+    /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|.
+    condition: f64,
+}
+
+/// A damped pencil as its diagonalised base and the friction's factors (see
+/// the module doc): F, R_M, R_C, R_K with their products with the base's
+/// vectors, formed once; each set of gains and slope terms then costs a
+/// secular solve.
+pub struct DampedPencil {
+    base: DiagonalBase,
+    /// The caller's contacts m; the factors hold one more column or row per
+    /// shifted rigid mode.
+    contacts: usize,
+    influence: Mat<f64>,
+    rows_mass: Mat<f64>,
+    rows_damping: Mat<f64>,
+    rows_stiffness: Mat<f64>,
+    /// x_jᵀ F, 2k × m.
+    xf: Mat<c64>,
+    /// (R_M Ω² − R_K) X and (R_M C₀ − R_C) X, m × 2k.
+    stiff: Mat<c64>,
+    damp: Mat<c64>,
+    /// R_M F, m × m, and Fᵀ X, m × 2k.
+    rmf: Mat<f64>,
+    fx: Mat<c64>,
+}
+
+/// Λ + b̃ d̃ᵀ for one set of gains and slope terms, in the terms of E(λ).
+struct Change<'c> {
+    coupling: &'c DampedPencil,
+    r: usize,
+    m: usize,
+    /// Per j the r × r term d̃ᵀ_j ⊗ b̃_j, row-major.
+    terms: Vec<c64>,
+    /// b̃, 2k × r, and d̃ᵀ, r × 2k (for the eigenvectors).
+    b: Mat<c64>,
+    d: Mat<c64>,
+    /// The diagonal (b̃ d̃ᵀ)_jj and d̃ᵀ b̃ (r × r), for the start points and traces.
+    diagonal: Vec<c64>,
+    small: Mat<c64>,
+    scale: f64,
+    gain: Vec<f64>,
+    slope: Vec<f64>,
+}
+
+impl DiagonalBase {
+    /// Diagonalises the companion matrix of λ² I + λ C₀ + Ω².
+    fn new(omega2: &[f64], damping: &Mat<f64>) -> Result<DiagonalBase, QepError> {
+        let k = omega2.len();
+        if damping.nrows() != k || damping.ncols() != k {
+            return Err(QepError::Shape);
+        }
+        if omega2.iter().any(|w| !w.is_finite()) || (0..k).any(|j| (0..k).any(|i| !damping[(i, j)].is_finite())) {
+            return Err(QepError::NonFinite);
+        }
+        let largest = omega2.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+        let diagonal = |i: usize, j: usize| if i == j { omega2[j] } else { 0.0 };
+        let (companion, gamma) = companion(k, largest, diagonal, |i, j| damping[(i, j)]);
+        let balanced = Balanced::new(companion);
+        let evd = balanced.matrix.eigen().map_err(|e| QepError::NotConverged(format!("dense eigen solve: {e:?}")))?;
+        let lambda: Vec<c64> = (0..2 * k).map(|j| evd.S()[j]).collect();
+        let mut x = Mat::<c64>::zeros(k, 2 * k);
+        for j in 0..2 * k {
+            let z = balanced.restore(evd.U().col(j).subrows(0, k));
+            let norm = z.norm_l2();
+            if !(norm > 0.0 && norm.is_finite()) {
+                return Err(QepError::NotConverged(format!("base eigenvector {j} has no upper half")));
+            }
+            for i in 0..k {
+                x[(i, j)] = z[i] / norm;
+            }
+        }
+        let complex_damping = Mat::from_fn(k, k, |i, j| c64::new(damping[(i, j)], 0.0));
+        let damped_x = &complex_damping * &x;
+        let mut norm = Vec::with_capacity(2 * k);
+        let mut condition = 0.0f64;
+        for j in 0..2 * k {
+            let l = lambda[j];
+            let (mut n, mut left, mut right) = (c64::new(0.0, 0.0), 0.0, 0.0);
+            for i in 0..k {
+                let (xi, cxi) = (x[(i, j)], damped_x[(i, j)]);
+                n += xi * (cxi + 2.0 * l * xi);
+                // ℓ = [xᵀ(C₀ + λ)/γ, xᵀ], z = [γ x, λ x].
+                left += (cxi + l * xi).norm_sqr() / (gamma * gamma) + xi.norm_sqr();
+                right += gamma * gamma * xi.norm_sqr() + (l * xi).norm_sqr();
+            }
+            condition = condition.max((left * right).sqrt() / n.norm());
+            norm.push(n);
+        }
+        Ok(DiagonalBase { omega2: omega2.to_vec(), damping: damping.clone(), lambda, x, damped_x, norm, condition })
+    }
+
+    fn size(&self) -> usize {
+        self.omega2.len()
+    }
+}
+
+impl DampedPencil {
+    /// Diagonalises the base λ² I + λ C₀ + Ω² (one dense QR with vectors of
+    /// its 2k companion matrix) and forms the friction's factors on it: F
+    /// (k × m) and the rows R_M, R_C, R_K (m × k).
+    ///
+    /// An undamped rigid mode (ω_j ≈ 0, the wheelset's free spin, its ω²
+    /// a round-off ±1e-7) is a
+    /// double eigenvalue 0 with one eigenvector, a coalescence no base can
+    /// diagonalise: the base moves it to the lowest flexible ω² instead, and
+    /// the change takes the shift back as one more low-rank term (a contact
+    /// with gain 1, rows R_M = R_C = 0 and R_K = shift · e_jᵀ).
+    pub fn new(
+        omega2: &[f64],
+        damping: &Mat<f64>,
+        influence: &Mat<f64>,
+        rows_mass: &Mat<f64>,
+        rows_damping: &Mat<f64>,
+        rows_stiffness: &Mat<f64>,
+    ) -> Result<DampedPencil, QepError> {
+        let k = omega2.len();
+        let largest = omega2.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+        // Rigid: ω_j and its damping both zero to round-off (|ω_j|, |c_jj| ≤ FLOOR ω_max).
+        let rigid: Vec<usize> = (0..k)
+            .filter(|&j| omega2[j].abs() <= FLOOR * FLOOR * largest && damping[(j, j)].abs() <= FLOOR * largest.sqrt())
+            .collect();
+        let shift = omega2.iter().copied().filter(|&w| w > FLOOR * FLOOR * largest).fold(largest, f64::min);
+        let mut shifted = omega2.to_vec();
+        rigid.iter().for_each(|&j| shifted[j] += shift);
+        let extended = |a: &Mat<f64>, extra: &dyn Fn(usize, usize) -> f64, rows: bool| {
+            if rows {
+                Mat::from_fn(a.nrows() + rigid.len(), k, |r, j| {
+                    if r < a.nrows() {
+                        a[(r, j)]
+                    } else {
+                        extra(r - a.nrows(), j)
+                    }
+                })
+            } else {
+                Mat::from_fn(k, a.ncols() + rigid.len(), |i, c| {
+                    if c < a.ncols() {
+                        a[(i, c)]
+                    } else {
+                        extra(c - a.ncols(), i)
+                    }
+                })
+            }
+        };
+        let unit = |q: usize, j: usize| f64::from(rigid[q] == j);
+        let influence = extended(influence, &unit, false);
+        let rows_mass = extended(rows_mass, &|_, _| 0.0, true);
+        let rows_damping = extended(rows_damping, &|_, _| 0.0, true);
+        let rows_stiffness = extended(rows_stiffness, &|q, j| shift * unit(q, j), true);
+        let (influence, rows_mass, rows_damping, rows_stiffness) =
+            (&influence, &rows_mass, &rows_damping, &rows_stiffness);
+        let base = DiagonalBase::new(&shifted, damping)?;
+        let complex = |a: &Mat<f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| c64::new(a[(i, j)], 0.0));
+        let stiff_rows = Mat::from_fn(rows_mass.nrows(), k, |a, j| {
+            c64::new(rows_mass[(a, j)] * base.omega2[j] - rows_stiffness[(a, j)], 0.0)
+        });
+        Ok(DampedPencil {
+            xf: base.x.transpose() * complex(influence),
+            stiff: &stiff_rows * &base.x,
+            damp: complex(rows_mass) * &base.damped_x - complex(rows_damping) * &base.x,
+            rmf: rows_mass * influence,
+            fx: complex(&influence.transpose().to_owned()) * &base.x,
+            influence: influence.clone(),
+            rows_mass: rows_mass.clone(),
+            rows_damping: rows_damping.clone(),
+            rows_stiffness: rows_stiffness.clone(),
+            contacts: influence.ncols() - rigid.len(),
+            base,
+        })
+    }
+
+    /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|: how well the base resolves a change; above
+    /// [`BASE_CONDITION`] the solves return None.
+    pub fn condition(&self) -> f64 {
+        self.base.condition
+    }
+
+    /// All 2k eigenvalues of the pencil with gains g (μ G⁻¹ per contact) and
+    /// slope terms S, or None if the iteration or its check failed.
+    pub fn eigenvalues(&self, gain: &[f64], slope: &[f64]) -> Option<Vec<c64>> {
+        self.change(gain, slope)?.roots()
+    }
+
+    /// All eigenvalues, and those `wanted` selects with their eigenvectors η
+    /// (unit 2-norm) checked by their backward error on the pencil; None if a
+    /// check failed.
+    pub fn eigenpairs(&self, gain: &[f64], slope: &[f64], wanted: impl Fn(c64) -> bool) -> Option<Spectrum> {
+        let change = self.change(gain, slope)?;
+        let values = change.roots()?;
+        let chosen: Vec<c64> = values.iter().copied().filter(|&l| wanted(l)).collect();
+        let vectors = change.eigenvectors(&chosen)?;
+        let pairs: Vec<(c64, Col<c64>)> = chosen.into_iter().zip(vectors).collect();
+        let errors = change.backward_errors(&pairs);
+        errors.iter().all(|&e| e <= PAIR_TOLERANCE).then_some(Spectrum { values, pairs })
+    }
+
+    fn change(&self, gain: &[f64], slope: &[f64]) -> Option<Change<'_>> {
+        if !(self.base.condition <= BASE_CONDITION) {
+            return None;
+        }
+        let base = &self.base;
+        let (k, m) = (base.size(), self.rmf.nrows());
+        if gain.len() != self.contacts || slope.len() != self.contacts {
+            return None;
+        }
+        // The shifted rigid modes' terms: gain 1, no slope.
+        let gain: Vec<f64> = gain.iter().copied().chain(std::iter::repeat_n(1.0, m - self.contacts)).collect();
+        let slope: Vec<f64> = slope.iter().copied().chain(std::iter::repeat_n(0.0, m - self.contacts)).collect();
+        let (gain, slope) = (&gain[..], &slope[..]);
+        let sloped = slope.iter().any(|&s| s != 0.0);
+        let r = if sloped { 2 * m } else { m };
+        // H = (I − R_M U)⁻¹, R_M U = (R_M F) diag(g).
+        let e0 = Mat::from_fn(m, m, |a, b| if a == b { 1.0 } else { 0.0 } - self.rmf[(a, b)] * gain[b]);
+        let lu = e0.partial_piv_lu();
+        let pivots: Vec<f64> = (0..m).map(|i| lu.U()[(i, i)].abs()).collect();
+        let top = pivots.iter().fold(0.0f64, |a, &b| a.max(b));
+        if pivots.iter().any(|&p| !(p > 1e-12 * top)) {
+            return None;
+        }
+        let h = lu.solve(Mat::<f64>::identity(m, m));
+        // b̃_j = x_jᵀ [U H, F] / n_j,  x_jᵀ U = (x_jᵀ F) diag(g).
+        let b = Mat::from_fn(2 * k, r, |j, c| {
+            let value = if c < m {
+                (0..m).map(|a| self.xf[(j, a)] * gain[a] * h[(a, c)]).sum::<c64>()
+            } else {
+                self.xf[(j, c - m)]
+            };
+            value / base.norm[j]
+        });
+        // d̃ᵀ_j = [−stiff_j − λ_j (damp_j + R_M F S Fᵀ x_j); −λ_j S Fᵀ x_j].
+        let d = Mat::from_fn(r, 2 * k, |c, j| {
+            let l = base.lambda[j];
+            if c < m {
+                let slope_part: c64 = (0..m).map(|a| self.rmf[(c, a)] * slope[a] * self.fx[(a, j)]).sum();
+                -self.stiff[(c, j)] - l * (self.damp[(c, j)] + slope_part)
+            } else {
+                -l * slope[c - m] * self.fx[(c - m, j)]
+            }
+        });
+        let mut terms = Vec::with_capacity(2 * k * r * r);
+        let mut diagonal = Vec::with_capacity(2 * k);
+        for j in 0..2 * k {
+            let mut dj = c64::new(0.0, 0.0);
+            for a in 0..r {
+                for c in 0..r {
+                    terms.push(d[(a, j)] * b[(j, c)]);
+                }
+                dj += b[(j, a)] * d[(a, j)];
+            }
+            diagonal.push(dj);
+        }
+        let small = &d * &b;
+        let scale = base.lambda.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+        Some(Change {
+            coupling: self,
+            r,
+            m,
+            terms,
+            b,
+            d,
+            diagonal,
+            small,
+            scale,
+            gain: gain.to_vec(),
+            slope: slope.to_vec(),
+        })
+    }
+}
+
+impl Change<'_> {
+    fn base(&self) -> &DiagonalBase {
+        &self.coupling.base
+    }
+
+    /// E(λ), E'(λ) and Σ_j 1/(λ − λ_j).
+    fn at(&self, l: c64) -> (Mat<c64>, Mat<c64>, c64) {
+        let r = self.r;
+        let block = r * r;
+        let zero = c64::new(0.0, 0.0);
+        let (mut e1, mut e2) = (vec![zero; block], vec![zero; block]);
+        let mut poles = zero;
+        for (lj, terms) in self.base().lambda.iter().zip(self.terms.chunks_exact(block)) {
+            let t = c64::new(1.0, 0.0) / (l - lj);
+            let t2 = t * t;
+            poles += t;
+            for p in 0..block {
+                e1[p] += t * terms[p];
+                e2[p] += t2 * terms[p];
+            }
+        }
+        let e = Mat::from_fn(r, r, |a, c| if a == c { c64::new(1.0, 0.0) } else { zero } - e1[a * r + c]);
+        let de = Mat::from_fn(r, r, |a, c| e2[a * r + c]);
+        (e, de, poles)
+    }
+
+    /// The Aberth correction of root i, with f'/f = Σ_j 1/(λ − λ_j) + tr(E⁻¹ E').
+    fn correction(&self, z: &[c64], i: usize) -> c64 {
+        let (e, de, poles) = self.at(z[i]);
+        let x = e.partial_piv_lu().solve(&de);
+        aberth::correction((0..self.r).map(|a| x[(a, a)]).sum::<c64>() + poles, z, i)
+    }
+
+    /// First-order start points λ_j + (b̃ d̃ᵀ)_jj, nudged apart where they
+    /// nearly coincide (twin modes would otherwise move as one).
+    fn start_points(&self) -> Vec<c64> {
+        let lambda = &self.base().lambda;
+        let first: Vec<c64> = lambda.iter().zip(&self.diagonal).map(|(l, d)| l + d).collect();
+        let floor = FLOOR * self.scale;
+        (0..first.len())
+            .map(|j| {
+                let gap = (0..first.len())
+                    .filter(|&o| o != j)
+                    .map(|o| (first[o] - first[j]).norm())
+                    .fold(f64::INFINITY, f64::min);
+                let mut offset = START_OFFSET * (first[j].norm() + floor);
+                if gap > 0.0 {
+                    offset = offset.min(START_GAP * gap);
+                }
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                first[j] + c64::new(sign * offset, sign * offset)
+            })
+            .collect()
+    }
+
+    /// All 2k roots, or None if the iteration did not converge or the roots
+    /// miss the traces.
+    fn roots(&self) -> Option<Vec<c64>> {
+        let scales = Scales { floor: FLOOR * self.scale, stagnation_floor: STAGNATION_FLOOR * self.scale };
+        let z = aberth::roots(self.start_points(), scales, |z, i| self.correction(z, i))?;
+        self.matches_traces(&z).then_some(z)
+    }
+
+    /// Σλ against tr(Λ + b̃ d̃ᵀ) and Σλ² against
+    /// tr((Λ + b̃ d̃ᵀ)²) = Σ λ_j² + 2 Σ λ_j (b̃ d̃ᵀ)_jj + tr((d̃ᵀ b̃)²).
+    fn matches_traces(&self, roots: &[c64]) -> bool {
+        let lambda = &self.base().lambda;
+        let trace: c64 = lambda.iter().sum::<c64>() + self.diagonal.iter().sum::<c64>();
+        let small2 = &self.small * &self.small;
+        let trace2: c64 = lambda.iter().map(|l| l * l).sum::<c64>()
+            + 2.0 * lambda.iter().zip(&self.diagonal).map(|(l, d)| l * d).sum::<c64>()
+            + (0..self.r).map(|a| small2[(a, a)]).sum::<c64>();
+        // The companion matrix is real: its traces are, up to round-off.
+        let scale2: f64 = lambda.iter().map(|l| l.norm_sqr()).sum();
+        check_traces(trace.re, trace2.re, scale2, roots).is_ok()
+            && trace.im.abs() <= 1e-8 * lambda.iter().map(|l| l.norm()).sum::<f64>()
+    }
+
+    /// The eigenvector η of each root, from its coordinates y in the base's
+    /// eigenvectors by two steps of inverse iteration on Λ + b̃ d̃ᵀ at σ = λ
+    /// moved by 1e-13 |λ| (Woodbury: (D + b̃ d̃ᵀ)⁻¹ = D⁻¹ − D⁻¹ b̃ E(σ)⁻¹ d̃ᵀ D⁻¹,
+    /// D = Λ − σ, O(k r) a step) from the nearest pole's e_j plus a generic
+    /// vector: a root on a pole that friction does not touch (b̃_j = 0) has
+    /// e_j itself, where the secular formula is 0/0. Then η = X y for all
+    /// roots in one product. None where a vector is not finite.
+    fn eigenvectors(&self, roots: &[c64]) -> Option<Vec<Col<c64>>> {
+        let base = self.base();
+        let n = 2 * base.size();
+        let floor = FLOOR * self.scale;
+        let weights: Vec<Option<Vec<c64>>> = roots
+            .par_iter()
+            .map(|&l| {
+                let sigma = l + c64::new(0.0, 1e-13 * l.norm().max(floor));
+                let distance = |j: usize| (base.lambda[j] - l).norm();
+                let nearest = (0..n).min_by(|&a, &b| distance(a).total_cmp(&distance(b)))?;
+                let d_inv: Vec<c64> = base.lambda.iter().map(|lj| c64::new(1.0, 0.0) / (lj - sigma)).collect();
+                let lu = self.at(sigma).0.partial_piv_lu();
+                let mut y: Vec<c64> =
+                    (0..n).map(|j| c64::new(f64::from(j == nearest) + 1e-3 / (1.0 + j as f64), 0.0)).collect();
+                for _ in 0..2 {
+                    let w: Vec<c64> = (0..n).map(|j| y[j] * d_inv[j]).collect();
+                    let dw = Mat::from_fn(self.r, 1, |a, _| (0..n).map(|j| self.d[(a, j)] * w[j]).sum::<c64>());
+                    let c = lu.solve(&dw);
+                    y = (0..n)
+                        .map(|j| w[j] - d_inv[j] * (0..self.r).map(|a| self.b[(j, a)] * c[(a, 0)]).sum::<c64>())
+                        .collect();
+                    let norm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+                    if !(norm.is_finite() && norm > 0.0) {
+                        return None;
+                    }
+                    y.iter_mut().for_each(|v| *v /= norm);
+                }
+                Some(y)
+            })
+            .collect();
+        let weights: Vec<Vec<c64>> = weights.into_iter().collect::<Option<_>>()?;
+        let y = Mat::from_fn(n, roots.len(), |j, v| weights[v][j]);
+        let eta = &base.x * &y;
+        (0..roots.len())
+            .map(|v| {
+                let norm = eta.col(v).norm_l2();
+                (norm.is_finite() && norm > 0.0).then(|| Col::from_fn(eta.nrows(), |i| eta[(i, v)] / norm))
+            })
+            .collect()
+    }
+
+    /// ‖P(λ)η‖ / ((|λ|² ‖M‖ + |λ| ‖C‖ + ‖K‖) ‖η‖) of each pair on the pencil
+    /// itself, from its factors; C₀ applied to all vectors in one product.
+    fn backward_errors(&self, pairs: &[(c64, Col<c64>)]) -> Vec<f64> {
+        if pairs.is_empty() {
+            return Vec::new();
+        }
+        let (base, c) = (self.base(), self.coupling);
+        let (k, m) = (base.size(), self.m);
+        let eta = Mat::from_fn(k, pairs.len(), |i, v| pairs[v].1[i]);
+        let complex = |a: &Mat<f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| c64::new(a[(i, j)], 0.0));
+        let c0_eta = complex(&base.damping) * &eta;
+        let (rm, rc, rk) =
+            (complex(&c.rows_mass) * &eta, complex(&c.rows_damping) * &eta, complex(&c.rows_stiffness) * &eta);
+        let f_eta = complex(&c.influence.transpose().to_owned()) * &eta;
+        let norms = self.frobenius_norms();
+        pairs
+            .iter()
+            .enumerate()
+            .map(|(v, (l, x))| {
+                let l2 = l * l;
+                // U (λ² R_M + λ R_C + R_K) η and F S Fᵀ η, per contact.
+                let coupled: Vec<c64> =
+                    (0..m).map(|a| self.gain[a] * (l2 * rm[(a, v)] + l * rc[(a, v)] + rk[(a, v)])).collect();
+                let slipping: Vec<c64> = (0..m).map(|a| self.slope[a] * f_eta[(a, v)]).collect();
+                let residual = (0..k)
+                    .map(|i| {
+                        let own = (l2 + base.omega2[i]) * x[i] + l * c0_eta[(i, v)];
+                        let friction: c64 = (0..m).map(|a| c.influence[(i, a)] * (l * slipping[a] - coupled[a])).sum();
+                        (own + friction).norm_sqr()
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                residual / ((l.norm_sqr() * norms[0] + l.norm() * norms[1] + norms[2]) * x.norm_l2())
+            })
+            .collect()
+    }
+
+    /// ‖M‖_F, ‖C‖_F, ‖K‖_F of the pencil, formed densely (O(k² m)).
+    fn frobenius_norms(&self) -> [f64; 3] {
+        let (base, c) = (self.base(), self.coupling);
+        let (k, m) = (base.size(), self.m);
+        let u = |i: usize, a: usize| c.influence[(i, a)] * self.gain[a];
+        let norm = |entry: &dyn Fn(usize, usize) -> f64| {
+            (0..k).flat_map(|i| (0..k).map(move |j| (i, j))).map(|(i, j)| entry(i, j).powi(2)).sum::<f64>().sqrt()
+        };
+        let identity = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
+        let mass = norm(&|i, j| identity(i, j) - (0..m).map(|a| u(i, a) * c.rows_mass[(a, j)]).sum::<f64>());
+        let damping = norm(&|i, j| {
+            base.damping[(i, j)]
+                + (0..m)
+                    .map(|a| {
+                        c.influence[(i, a)] * self.slope[a] * c.influence[(j, a)] - u(i, a) * c.rows_damping[(a, j)]
+                    })
+                    .sum::<f64>()
+        });
+        let stiffness = norm(&|i, j| {
+            identity(i, j) * base.omega2[i] - (0..m).map(|a| u(i, a) * c.rows_stiffness[(a, j)]).sum::<f64>()
+        });
+        [mass, damping, stiffness]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::numerics::qep::{quadratic_eigenpairs, quadratic_eigenvalues, QuadraticPencil};
+
+    /// Deterministic numbers in [−1, 1).
+    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// A damped pencil like the model's: ascending ω² with a twin pair, a
+    /// full symmetric modal damping of a few per cent, couplings strong
+    /// enough for flutter, two contacts.
+    struct Factors {
+        omega2: Vec<f64>,
+        damping: Mat<f64>,
+        influence: Mat<f64>,
+        rows_mass: Mat<f64>,
+        rows_damping: Mat<f64>,
+        rows_stiffness: Mat<f64>,
+    }
+
+    fn factors(k: usize) -> Factors {
+        let m = 2;
+        let mut next = numbers(11);
+        let mut omega2: Vec<f64> = (0..k).map(|j| 1e4 * ((j + 1) as f64).powi(2)).collect();
+        if k > 9 {
+            omega2[9] = omega2[8] * (1.0 + 1e-12);
+        }
+        let g = Mat::from_fn(k, k, |_, _| next());
+        let omega: Vec<f64> = omega2.iter().map(|w| w.sqrt()).collect();
+        // C₀ = 0.04 Ω^½ (Gᵀ G / k) Ω^½: symmetric, positive semi-definite, a few per cent of critical.
+        let gtg = g.transpose() * &g;
+        let damping = Mat::from_fn(k, k, |i, j| 0.04 * omega[i].sqrt() * omega[j].sqrt() * gtg[(i, j)] / k as f64);
+        Factors {
+            damping,
+            influence: Mat::from_fn(k, m, |_, _| next()),
+            rows_mass: Mat::from_fn(m, k, |_, _| 0.2 * next()),
+            rows_damping: Mat::from_fn(m, k, |_, j| 0.01 * omega[j] * next()),
+            rows_stiffness: Mat::from_fn(m, k, |_, j| 0.3 * omega2[j] * next()),
+            omega2,
+        }
+    }
+
+    /// M, C, K formed densely from the factors at gains g and slope terms S.
+    fn dense_pencil(f: &Factors, gain: &[f64], slope: &[f64]) -> QuadraticPencil {
+        let (k, m) = (f.omega2.len(), gain.len());
+        let u = |i: usize, a: usize| f.influence[(i, a)] * gain[a];
+        let low = |rows: &Mat<f64>, i: usize, j: usize| (0..m).map(|a| u(i, a) * rows[(a, j)]).sum::<f64>();
+        QuadraticPencil {
+            mass: Mat::from_fn(k, k, |i, j| f64::from(i == j) - low(&f.rows_mass, i, j)),
+            damping: Mat::from_fn(k, k, |i, j| {
+                f.damping[(i, j)] - low(&f.rows_damping, i, j)
+                    + (0..m).map(|a| f.influence[(i, a)] * slope[a] * f.influence[(j, a)]).sum::<f64>()
+            }),
+            stiffness: Mat::from_fn(k, k, |i, j| f64::from(i == j) * f.omega2[i] - low(&f.rows_stiffness, i, j)),
+        }
+    }
+
+    fn pencil(f: &Factors) -> DampedPencil {
+        DampedPencil::new(&f.omega2, &f.damping, &f.influence, &f.rows_mass, &f.rows_damping, &f.rows_stiffness)
+            .unwrap()
+    }
+
+    /// Second solver on the same matrices: the roots of the change from the
+    /// base equal faer's dense QR eigenvalues of the dense pencil one for one
+    /// (1e-9 relative), with and without a slope, below and beyond flutter;
+    /// and the returned pairs satisfy the dense pencil (backward error 1e-10).
+    #[test]
+    fn damped_secular_roots_equal_dense_qr_eigenvalues() {
+        let f = factors(40);
+        let p = pencil(&f);
+        assert!(p.condition() < 1e4, "{}", p.condition());
+        for (gain, slope) in [
+            ([0.0, 0.0], [0.0, 0.0]),
+            ([0.1, -0.05], [0.0, 0.0]),
+            ([0.4, 0.3], [0.0, 0.0]),
+            ([0.4, 0.3], [-3.0, 5.0]),
+            ([0.9, 0.7], [-3.0, 0.0]),
+        ] {
+            let dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &slope)).unwrap();
+            let roots = p.eigenvalues(&gain, &slope).expect("converged and checked");
+            assert_eq!(roots.len(), dense.len());
+            let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+            let mut unmatched = dense.clone();
+            for r in &roots {
+                let (i, d) = unmatched
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| (i, (l - r).norm()))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap();
+                assert!(d <= 1e-9 * scale, "gain {gain:?}, slope {slope:?}: root {r} is {d:e} from the dense ones");
+                unmatched.swap_remove(i);
+            }
+            let flutter = roots.iter().filter(|l| l.re > 1e-9 * scale).count();
+            println!("gain {gain:?}, slope {slope:?}: {} roots, {flutter} growing", roots.len());
+            let spectrum = p.eigenpairs(&gain, &slope, |l| l.im > 0.0).expect("pairs pass their check");
+            let check = dense_pencil(&f, &gain, &slope);
+            let errors = crate::solver::numerics::qep::dense::residuals(&check, &spectrum.pairs);
+            assert!(errors.iter().all(|&e| e <= 1e-10), "{:e}", errors.iter().fold(0.0f64, |a, &b| a.max(b)));
+            let dense_pairs = quadratic_eigenpairs(&check, |l| l.im > 0.0).unwrap();
+            assert_eq!(spectrum.pairs.len(), dense_pairs.pairs.len());
+        }
+    }
+
+    /// A base at a coalescence: a mode damped at exactly its critical
+    /// damping, c = 2ω, has a double eigenvalue −ω with one eigenvector, and
+    /// n_j = 0: the condition guard refuses the base, so the caller solves
+    /// densely, and nothing wrong is returned.
+    #[test]
+    fn a_base_at_a_coalescence_is_refused() {
+        let mut f = factors(12);
+        let w = f.omega2[3].sqrt();
+        for i in 0..12 {
+            f.damping[(3, i)] = 0.0;
+            f.damping[(i, 3)] = 0.0;
+        }
+        f.damping[(3, 3)] = 2.0 * w;
+        let p = pencil(&f);
+        assert!(p.condition() > BASE_CONDITION, "condition {:e}", p.condition());
+        assert!(p.eigenvalues(&[0.3, 0.2], &[0.0, 0.0]).is_none());
+        assert!(p.eigenpairs(&[0.3, 0.2], &[0.0, 0.0], |_| true).is_none());
+    }
+
+    /// Through a coalescence of the perturbed pencil as the gain grows (two
+    /// modes merging into a flutter pair): at every gain the secular roots
+    /// either equal the dense ones (1e-8) or are refused (`None`, the
+    /// fallback), never wrong.
+    #[test]
+    fn through_a_flutter_coalescence_the_roots_are_right_or_refused() {
+        let f = factors(8);
+        let p = pencil(&f);
+        let mut refused = 0;
+        for step in 0..=60 {
+            let g = 0.03 * step as f64;
+            let gain = [g, 0.5 * g];
+            let dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &[0.0, 0.0])).unwrap();
+            match p.eigenvalues(&gain, &[0.0, 0.0]) {
+                None => refused += 1,
+                Some(roots) => {
+                    let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+                    for r in &roots {
+                        let d = dense.iter().map(|l| (l - r).norm()).fold(f64::INFINITY, f64::min);
+                        assert!(d <= 1e-8 * scale, "gain {g}: root {r} is {d:e} off");
+                    }
+                }
+            }
+        }
+        println!("refused at {refused} of 61 gains");
+    }
+}
