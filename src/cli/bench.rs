@@ -17,7 +17,6 @@ use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, AnalysisError};
 use crate::solver::model::assembly::Dampers;
 use crate::solver::numerics::qep::quadratic_eigenvalues;
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -57,7 +56,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     if args.repeats == 0 {
         return Err(CliError::argument("--repeats", "must be at least 1"));
     }
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let band = args.band.checked(&scenario)?;
     let damped = SolveParameters::from_scenario(&scenario);
     if damped.damping == Dampers::NONE {

@@ -9,7 +9,6 @@ use super::{CliError, ScenarioArgs};
 use crate::export::inp::{export_inp, DeckOptions};
 use crate::output::check_writable;
 use crate::solver::model::Model;
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct ExportInpArgs {
@@ -31,7 +30,7 @@ pub fn run(args: &ExportInpArgs) -> Result<(), CliError> {
     let options = DeckOptions { wheelset_only: args.wheelset_only, modes: args.modes };
     options.validate()?;
     check_writable(&args.out)?;
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let model = Model::build(&scenario)?;
     let summary = export_inp(&model, &args.out, &options)?;
     say!(

@@ -12,7 +12,6 @@ use crate::output::check_writable;
 use crate::solver::analysis::cache::AnalysisCache;
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::Shapes;
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct ExportVtuArgs {
@@ -35,7 +34,7 @@ pub enum ModeChoice {
 }
 
 pub fn run(args: &ExportVtuArgs) -> Result<(), CliError> {
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let band = args.band.checked(&scenario)?;
     // The output is checked before the solve, not after a minute of work.
     let out = &args.out;

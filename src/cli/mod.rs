@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 
 use crate::solver::analysis::band::Band;
-use crate::solver::scenario::Scenario;
+use crate::solver::scenario::{Scenario, ScenarioError};
 
 pub use error::CliError;
 
@@ -52,6 +52,19 @@ pub struct ScenarioArgs {
     /// Override a scenario value by its dotted key, e.g. --set sleeper.k_v=40e6 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Build the model even where its estimated memory or mode count is
+    /// refused (above the available memory, or more normal modes than the limit).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ScenarioArgs {
+    /// The scenario with its overrides, and `--force` as its size allowance.
+    pub fn load(&self) -> Result<Scenario, ScenarioError> {
+        let mut scenario = Scenario::load(&self.scenario, &self.overrides)?;
+        scenario.allow_large = self.force;
+        Ok(scenario)
+    }
 }
 
 /// The frequency band of the reported modes and the instability threshold,

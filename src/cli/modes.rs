@@ -13,7 +13,6 @@ use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::analysis::timings::Timings;
 use crate::solver::model::statics::{JournalLoads, StaticContactForces};
 use crate::solver::model::{Model, ModelCounts};
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct ModesArgs {
@@ -57,7 +56,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         check_writable(path)?;
     }
     let mut timings = Timings::default();
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let model = timings.time("assembly", || Model::build(&scenario))?;
     print_model(&model);
     let statics = model.static_problem.solve(scenario.friction_at_slip().mu, &JournalLoads::from_scenario(&scenario));

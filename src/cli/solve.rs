@@ -13,7 +13,6 @@ use crate::output::check_writable;
 use crate::solver::analysis::cache::AnalysisCache;
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct SolveArgs {
@@ -49,7 +48,7 @@ pub enum ShapeChoice {
 
 pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let mut timings = Timings::default();
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let band = args.band.checked(&scenario)?;
     // Output paths are checked before the solve, not after a minute of work.
     for path in [&args.json, &args.csv].into_iter().flatten() {

@@ -8,7 +8,6 @@ use clap::Args;
 use super::{CliError, ScenarioArgs};
 use crate::solver::model::static_problem;
 use crate::solver::model::statics::{JournalLoads, ROLL_TOLERANCE};
-use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct StaticsArgs {
@@ -33,7 +32,7 @@ pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
     if args.steps < 2 {
         return Err(CliError::argument("--steps", format!("must be at least 2, got {}", args.steps)));
     }
-    let scenario = Scenario::load(&args.scenario.scenario, &args.scenario.overrides)?;
+    let scenario = args.scenario.load()?;
     let problem = static_problem(&scenario)?;
     let loads = JournalLoads::from_scenario(&scenario);
     say!("scenario {}: contact angles {} / {} deg, journal loads F_SV {:?} N, F_SL {:?} N (positive towards the high rail)",

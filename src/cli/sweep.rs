@@ -65,7 +65,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() })?;
     let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides)?;
     let band = args.band.checked(&base)?;
-    let plan = Plan::new(&text, path, &args.scenario.overrides, variables, shard)?;
+    let mut plan = Plan::new(&text, path, &args.scenario.overrides, variables, shard)?;
+    for group in &mut plan.groups {
+        group.scenario.allow_large = args.scenario.force;
+    }
 
     create_dir(&args.out)?;
     let table_path = match shard {

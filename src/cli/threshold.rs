@@ -58,7 +58,10 @@ pub fn run(args: &ThresholdArgs) -> Result<(), CliError> {
         .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() })?;
     let base = Scenario::from_toml_str(&text, path, &args.scenario.overrides)?;
     let band = args.band.checked(&base)?;
-    let search = Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.band.zeta);
+    let search = Search {
+        allow_large: args.scenario.force,
+        ..Search::new(&text, path, &args.scenario.overrides, &args.param, band, args.band.zeta)
+    };
     let cost = match search.role() {
         Role::Solve => "one set of normal modes, a complex solve per step",
         Role::Structural => "a structural key: new normal modes per step",

@@ -30,6 +30,8 @@ pub struct Search<'a> {
     pub band: Band,
     /// Unstable when a mode's ζ is below this.
     pub zeta: f64,
+    /// Build models whose estimated size is refused (`--force`).
+    pub allow_large: bool,
 }
 
 /// A bracketed threshold and what it cost.
@@ -63,7 +65,7 @@ pub enum SearchError {
 impl<'a> Search<'a> {
     /// A search for `key` as typed (`mu` or a dotted scenario key).
     pub fn new(text: &'a str, origin: &'a str, overrides: &'a [String], key: &str, band: Band, zeta: f64) -> Self {
-        Search { text, origin, overrides, key: canonical_key(key).to_string(), band, zeta }
+        Search { text, origin, overrides, key: canonical_key(key).to_string(), band, zeta, allow_large: false }
     }
 
     /// Whether each step needs new normal modes.
@@ -73,10 +75,13 @@ impl<'a> Search<'a> {
 
     /// The scenario with the key set to `value`.
     pub fn scenario(&self, value: f64) -> Result<Scenario, SearchError> {
-        scenario_with(self.text, self.origin, self.overrides, &[(&self.key, value)]).map_err(|e| match e {
-            PlanError::UnknownKey { key, valid } => SearchError::UnknownKey { key, valid },
-            other => self.failed(value, other),
-        })
+        let mut scenario =
+            scenario_with(self.text, self.origin, self.overrides, &[(&self.key, value)]).map_err(|e| match e {
+                PlanError::UnknownKey { key, valid } => SearchError::UnknownKey { key, valid },
+                other => self.failed(value, other),
+            })?;
+        scenario.allow_large = self.allow_large;
+        Ok(scenario)
     }
 
     fn failed(&self, value: f64, cause: impl ToString) -> SearchError {

@@ -54,6 +54,22 @@ fn unwritable_output_fails_before_solving_and_writes_nothing() {
     assert!(!std::path::Path::new("/nonexistent-dir").exists());
 }
 
+/// The reviewer's resource cases: refused before anything is allocated (the
+/// first two aborted the process in an allocation), naming the key, and a
+/// wheel lift-off at a μ outside the static state's window.
+#[test]
+fn oversized_models_and_lift_off_are_refused_in_one_line() {
+    for (set, key) in [
+        ("track.rail_length=1e9", "lower track.rail_length"),
+        ("mesh.rail_element_length=1e-9", "lower mesh.rail_element_length"),
+        ("analysis.cutoff_hz=1e7", "lower analysis.cutoff_hz"),
+        ("mesh.wheel_circumferential_divisions=4000", "lower mesh.wheel_circumferential_divisions"),
+    ] {
+        fails_with(&["solve", "--scenario", CURVED, "--set", set], key);
+    }
+    fails_with(&["solve", "--scenario", CURVED, "--set", "friction.mu=0.9"], "wheel would lift off");
+}
+
 #[test]
 fn bad_band_is_one_line() {
     fails_with(&["solve", "--scenario", CURVED, "--band", "1200:20"], "--band expects MIN:MAX");

@@ -93,7 +93,9 @@ fn solve_csv(path: &Path) -> Modes {
 /// The sweep's rows equal single solves: two stiffness groups (two sets of
 /// normal modes) and two friction coefficients each; one parameter set per
 /// group is re-solved alone with `solve --set`. The table reads back with
-/// its documented header, and the plots are PNG images.
+/// its documented header, and the plots are PNG images. Two shards merged,
+/// by hand and by `scripts/sweep-shards.sh` (GNU parallel), give the same
+/// table and the same plots to the byte.
 #[test]
 fn sweep_rows_equal_single_solves_and_merged_shards_equal_the_sweep() {
     let dir = scratch("rows");
@@ -182,15 +184,38 @@ fn sweep_rows_equal_single_solves_and_merged_shards_equal_the_sweep() {
         let (ours, sweep) = (std::fs::read(plots.join(png)).unwrap(), std::fs::read(out.join(png)).unwrap());
         assert!(ours == sweep, "{png}: merge --plots differs from the sweep's plot");
     }
-    let merged = Table::read(&merged).unwrap();
-    assert_eq!(merged.rows.len(), table.rows.len());
-    for (m, t) in merged.rows.iter().zip(&table.rows) {
-        assert_eq!(
-            (m.combination, m.mode, &m.values, m.mode_id, m.unstable),
-            (t.combination, t.mode, &t.values, t.mode_id, t.unstable)
-        );
-        assert!(close(m.eigenvalue.frequency_hz, t.eigenvalue.frequency_hz), "{m:?} vs {t:?}");
-        assert!((m.eigenvalue.damping_ratio - t.eigenvalue.damping_ratio).abs() < 1e-9, "{m:?} vs {t:?}");
+    let same_as_the_sweep = |merged: &Path| {
+        let merged = Table::read(merged).unwrap();
+        assert_eq!(merged.rows.len(), table.rows.len());
+        for (m, t) in merged.rows.iter().zip(&table.rows) {
+            assert_eq!(
+                (m.combination, m.mode, &m.values, m.mode_id, m.unstable),
+                (t.combination, t.mode, &t.values, t.mode_id, t.unstable)
+            );
+            assert!(close(m.eigenvalue.frequency_hz, t.eigenvalue.frequency_hz), "{m:?} vs {t:?}");
+            assert!((m.eigenvalue.damping_ratio - t.eigenvalue.damping_ratio).abs() < 1e-9, "{m:?} vs {t:?}");
+        }
+    };
+    same_as_the_sweep(&merged);
+
+    // The same as a user runs it: scripts/sweep-shards.sh, the shards side
+    // by side under GNU parallel, then merged with the plots.
+    let scripted = dir.join("scripted");
+    let mut args = vec!["scripts/sweep-shards.sh", "2", scripted.to_str().unwrap()];
+    args.extend(coarse(&["--scenario", CURVED]));
+    args.extend(vary);
+    let run = Command::new("bash")
+        .args(&args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("RAILMODES", env!("CARGO_BIN_EXE_railmodes"))
+        .env("MERGE_ARGS", format!("--band {BAND} --name curved-r300"))
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    same_as_the_sweep(&scripted.join("modes.csv"));
+    for png in ["zeta-vs-frequency.png", "zeta-vs-friction.mu-001.png", "zeta-vs-friction.mu-002.png"] {
+        let (ours, sweep) = (std::fs::read(scripted.join(png)).unwrap(), std::fs::read(out.join(png)).unwrap());
+        assert!(ours == sweep, "{png}: scripts/sweep-shards.sh differs from the sweep's plot");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -137,8 +137,9 @@ impl std::fmt::Display for EigenMethod {
     }
 }
 
-/// Damped bases kept: the last damper settings solved (a study alternates
-/// between few).
+/// Damped bases kept: the damper settings solved most recently (a study
+/// alternates between few; a damper slider's new settings must not evict
+/// the one a μ sweep keeps using).
 const DAMPED_BASES: usize = 2;
 
 /// What a band left out of a solve: the eigenvalues with Im λ ≥ 0 outside
@@ -331,8 +332,12 @@ impl Stability {
         coupling: &Coupling,
     ) -> Result<Option<Arc<DampedPencil>>, ComplexError> {
         let mut kept = self.damped.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some((_, pencil)) = kept.iter().find(|(d, _)| *d == params.damping) {
-            return Ok(pencil.clone());
+        // Least recently used goes first: a hit moves to the back.
+        if let Some(i) = kept.iter().position(|(d, _)| *d == params.damping) {
+            let hit = kept.remove(i);
+            let pencil = hit.1.clone();
+            kept.push(hit);
+            return Ok(pencil);
         }
         let pencil = match self.modal.damped_pencil(coupling) {
             Ok(p) if p.condition() <= BASE_CONDITION => Some(Arc::new(p)),

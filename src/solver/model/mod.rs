@@ -7,6 +7,7 @@ pub mod constraints;
 pub mod contact;
 pub mod elements;
 pub mod section;
+pub mod size;
 pub mod statics;
 pub mod track;
 #[cfg(test)]
@@ -190,6 +191,8 @@ pub enum ModelError {
     Solid(#[from] crate::solver::model::elements::solid::SolidError),
     #[error("rail beam element: {0}")]
     Beam(#[from] crate::solver::model::elements::beam::BeamError),
+    #[error("{0}")]
+    Size(#[from] crate::solver::model::size::SizeError),
 }
 
 /// The shipped wheelset with the scenario's journal span.
@@ -215,6 +218,9 @@ pub fn static_problem(scenario: &Scenario) -> Result<StaticProblem, ModelError> 
 
 impl Model {
     pub fn build(scenario: &Scenario) -> Result<Model, ModelError> {
+        if !scenario.allow_large {
+            size::ModelSize::estimate(scenario).check(scenario, size::available_memory())?;
+        }
         let profile = RailProfile::chn60()?;
         let section = profile.properties()?;
         let frames = [contact_frame(scenario, Side::Left)?, contact_frame(scenario, Side::Right)?];

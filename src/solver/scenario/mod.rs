@@ -218,6 +218,10 @@ pub struct Scenario {
     pub material: Material,
     pub mesh: MeshSizes,
     pub analysis: Analysis,
+    /// Build the model even where its estimated size is refused
+    /// (`model::size`): the user's `--force`, never read from a file.
+    #[serde(skip)]
+    pub allow_large: bool,
 }
 
 impl Scenario {

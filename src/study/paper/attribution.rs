@@ -118,15 +118,34 @@ pub fn table(facts: &Facts) -> String {
     let per: Vec<String> = straight.iter().map(|(o, c)| format!("{o} m: {}", count(c))).collect();
     let worst =
         straight.iter().filter_map(|(_, c)| c.worst()).min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio));
+    // Mid-span (offset 0) and over a sleeper (half a bay) are both mirror
+    // planes: only the positions between them can move an eigenvalue.
+    let half_bay = facts.track.sleeper_spacing / 2.0;
+    let asymmetric = straight
+        .iter()
+        .filter(|(o, _)| *o > 1e-9 && (*o - half_bay).abs() > 1e-9)
+        .filter_map(|(_, c)| c.worst())
+        .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio));
+    let verdict = match asymmetric {
+        Some(e) if e.damping_ratio <= -7e-4 => format!(
+            "Off the mirror positions the modes move to the paper's order: ζ {:.1e} at {:.2} Hz",
+            e.damping_ratio, e.frequency_hz
+        ),
+        Some(e) if e.damping_ratio > -1e-9 => format!(
+            "Off the mirror positions the eigenvalues move with μ (the symmetry test) but stay on the imaginary axis: the most negative ζ is {:.1e} (at {:.2} Hz), round-off, so no two modes coalesce at μ 0.4 at any position. The symmetry alone does not explain the paper's two weak instabilities",
+            e.damping_ratio, e.frequency_hz
+        ),
+        Some(e) => format!(
+            "Off the mirror positions the modes move, but by far less than the paper's: the most negative ζ is {:.1e} (at {:.2} Hz), against its −0.0007 and −0.0022, so the symmetry alone does not explain Fig. 6",
+            e.damping_ratio, e.frequency_hz
+        ),
+        None => "No position off the mirror planes was solved".into(),
+    };
     rows.push([
         format!("Fig. 6: {symmetric} unstable at mid-span, the paper 2 weak ones (ζ −0.0007, −0.0022)"),
         "mirror symmetry about the contact plane: longitudinal friction cannot move an eigenvalue".into(),
         "Fig. 6 over the sleeper bay (and the symmetry test)".into(),
-        format!(
-            "unstable per position: {}; most unstable anywhere {}. Off mid-span the modes move, at the paper's order of ζ",
-            per.join(", "),
-            mode(worst)
-        ),
+        format!("unstable per position: {}; most unstable anywhere {}. {verdict}", per.join(", "), mode(worst)),
     ]);
     let slopes: Vec<String> = facts
         .curved

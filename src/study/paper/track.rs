@@ -32,6 +32,9 @@ pub struct TrackFacts {
     /// Fig. 11(c): our unstable modes within 5 % of the paper's frequencies.
     pub fig11c_near: usize,
     pub straight: Vec<(f64, Case)>,
+    /// The straight track's sleeper spacing: mid-span and half a bay from
+    /// it are the mirror positions.
+    pub sleeper_spacing: f64,
 }
 
 pub fn studies(
@@ -116,6 +119,7 @@ pub fn studies(
     say!(progress, "Fig. 6 over the sleeper bay ...");
     for offset in OFFSETS {
         let scenario = inputs.load(File::Straight, &sets(&[("track.wheel_offset", offset)]))?;
+        facts.sleeper_spacing = scenario.track.sleeper_spacing;
         say!(progress, "  wheel {offset} m from mid-span: solving normal modes ...");
         let analysis = analyses.get(&scenario)?;
         let found = analysis

@@ -1,0 +1,192 @@
+//! What a scenario will cost, estimated from its keys before anything is
+//! meshed or allocated: a 1e9 m rail or a 1e-9 m element would otherwise
+//! abort the process in an allocation (taking the viewer's window with it),
+//! and a cutoff of 1e7 Hz would run for hours without a word.
+//!
+//! The estimate scales the shipped curved model's measured sizes (`railmodes
+//! modes --timings`, release, 2 cores: 9707 wheelset nodes at 16 divisions
+//! and 30 mm elements, 1030 normal modes below 2400 Hz on 36 m rails, the
+//! dense QR of the damped companion form 2.76 s at k = 1036): rail nodes by
+//! length over element length, wheelset nodes by divisions and the square of
+//! the element size, normal modes by the rails' bending wavenumber (∝ L √f),
+//! capped by the DOFs. The dense k × k and 2k × 2k matrices of the complex
+//! step then dominate memory and time as k grows.
+
+use serde::Serialize;
+
+use crate::solver::scenario::Scenario;
+
+/// Above this many normal modes a scenario is refused unless allowed: the
+/// damped complex step's dense QR would take about 2.76 s × (k / 1036)³,
+/// ten minutes at 6000.
+pub const MODE_LIMIT: f64 = 6000.0;
+
+/// Above this many DOFs a scenario is refused unless allowed: the wheelset's
+/// 29 115 interior DOFs took 3.8 s of Lanczos with a sparse LDLᵀ whose
+/// fill grows faster than the DOFs; 2e6 would take hours.
+pub const DOF_LIMIT: f64 = 2e6;
+
+/// The reference model the estimate scales (see the module doc).
+const WHEEL_NODES: f64 = 9707.0;
+const WHEEL_DIVISIONS: f64 = 16.0;
+const WHEEL_ELEMENT: f64 = 0.03;
+const MODES: f64 = 1030.0;
+const RAIL_LENGTH: f64 = 36.0;
+const CUTOFF_HZ: f64 = 2400.0;
+const DENSE_SECONDS: f64 = 2.76;
+const DENSE_MODES: f64 = 1036.0;
+/// Stored matrix entries per DOF (K, M, C together, upper and lower), and
+/// bytes per entry while they are assembled (triplet plus compressed).
+const ENTRIES_PER_DOF: f64 = 3.0 * 120.0;
+const BYTES_PER_ENTRY: f64 = 32.0;
+/// Bytes per k² of the complex step's dense matrices: the projected M, C, K,
+/// the 2k companion form, its complex Schur vectors.
+const DENSE_BYTES_PER_K2: f64 = 3.0 * 8.0 + 4.0 * 8.0 + 4.0 * 16.0 * 2.0;
+
+/// The estimated size and cost of a scenario's analysis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ModelSize {
+    pub nodes: f64,
+    pub dofs: f64,
+    pub normal_modes: f64,
+    /// Peak memory, bytes.
+    pub memory: f64,
+    /// The damped complex step's dense QR, seconds.
+    pub dense_seconds: f64,
+}
+
+/// Why a scenario is refused before it is built.
+#[derive(Debug, thiserror::Error)]
+pub enum SizeError {
+    #[error(
+        "the model would need about {} GB ({} DOFs, {} normal modes) where {:.1} GB are available: lower {key} or allow it with --force",
+        round(.size.memory / 1e9), round(.size.dofs), round(.size.normal_modes), .available / 1e9
+    )]
+    Memory { size: ModelSize, available: f64, key: &'static str },
+    #[error(
+        "the model would have about {} DOFs (the limit is {}): lower {key} or allow it with --force",
+        round(.size.dofs), round(DOF_LIMIT)
+    )]
+    Dofs { size: ModelSize, key: &'static str },
+    #[error(
+        "the model would have about {} normal modes (the limit is {}; a damped complex step about {:.0} s): lower {key} or allow it with --force",
+        round(.size.normal_modes), MODE_LIMIT, .size.dense_seconds
+    )]
+    Modes { size: ModelSize, key: &'static str },
+}
+
+/// A count or size as a reader takes it in: whole below a million (one
+/// decimal below ten), then in powers of ten.
+fn round(x: f64) -> String {
+    if x < 10.0 {
+        format!("{x:.1}")
+    } else if x < 1e6 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.1e}")
+    }
+}
+
+impl ModelSize {
+    /// The estimate for `scenario` (arithmetic only: nothing is allocated).
+    pub fn estimate(scenario: &Scenario) -> ModelSize {
+        let (track, mesh) = (&scenario.track, &scenario.mesh);
+        let rail_nodes = 2.0 * (track.rail_length / mesh.rail_element_length + 1.0);
+        let wheel_nodes = WHEEL_NODES
+            * (mesh.wheel_circumferential_divisions as f64 / WHEEL_DIVISIONS)
+            * (WHEEL_ELEMENT / mesh.wheel_element_size).powi(2);
+        let dofs = 6.0 * rail_nodes + 3.0 * wheel_nodes;
+        let bending = (track.rail_length / RAIL_LENGTH) * (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt();
+        let normal_modes = (MODES * bending).min(dofs);
+        let k = normal_modes;
+        let memory =
+            dofs * ENTRIES_PER_DOF * BYTES_PER_ENTRY + 8.0 * (6.0 * rail_nodes) * k + DENSE_BYTES_PER_K2 * k * k;
+        ModelSize {
+            nodes: rail_nodes + wheel_nodes,
+            dofs,
+            normal_modes,
+            memory,
+            dense_seconds: DENSE_SECONDS * (k / DENSE_MODES).powi(3),
+        }
+    }
+
+    /// Refuses a size above `available` bytes (when known), [`DOF_LIMIT`] or
+    /// [`MODE_LIMIT`], naming the key that drives it.
+    pub fn check(&self, scenario: &Scenario, available: Option<f64>) -> Result<(), SizeError> {
+        let key = self.driving_key(scenario);
+        if let Some(available) = available {
+            if !(self.memory <= available) {
+                return Err(SizeError::Memory { size: *self, available, key });
+            }
+        }
+        if !(self.dofs <= DOF_LIMIT) {
+            return Err(SizeError::Dofs { size: *self, key });
+        }
+        if !(self.normal_modes <= MODE_LIMIT) {
+            return Err(SizeError::Modes { size: *self, key });
+        }
+        Ok(())
+    }
+
+    /// The key whose departure from the reference model grows the estimate most.
+    fn driving_key(&self, scenario: &Scenario) -> &'static str {
+        let (track, mesh) = (&scenario.track, &scenario.mesh);
+        let factors = [
+            ("track.rail_length", track.rail_length / RAIL_LENGTH),
+            ("mesh.rail_element_length", 0.05 / mesh.rail_element_length),
+            ("analysis.cutoff_hz", (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt()),
+            ("mesh.wheel_circumferential_divisions", mesh.wheel_circumferential_divisions as f64 / WHEEL_DIVISIONS),
+            ("mesh.wheel_element_size", (WHEEL_ELEMENT / mesh.wheel_element_size).powi(2)),
+        ];
+        factors.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("track.rail_length", |f| f.0)
+    }
+}
+
+/// The memory this process may still take, bytes: MemAvailable of
+/// /proc/meminfo (None where there is none, and the check is skipped).
+pub fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(sets: &[&str]) -> Scenario {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml");
+        Scenario::load(path, &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()
+    }
+
+    /// The estimate against the shipped model's measured size (`railmodes
+    /// modes`: 11 149 nodes, 37 773 DOFs, 1030 modes), within 15 %.
+    #[test]
+    fn the_estimate_meets_the_shipped_model() {
+        let size = ModelSize::estimate(&scenario(&[]));
+        for (estimate, measured) in [(size.nodes, 11149.0), (size.dofs, 37773.0), (size.normal_modes, 1030.0)] {
+            assert!((estimate / measured - 1.0).abs() < 0.15, "{estimate} vs {measured}");
+        }
+        assert!(size.check(&scenario(&[]), Some(4e9)).is_ok(), "{size:?}");
+    }
+
+    /// The reviewer's cases: each refused before anything is built, naming
+    /// the key that drives it.
+    #[test]
+    fn oversized_scenarios_are_refused_naming_their_key() {
+        for (set, key) in [
+            ("track.rail_length=1e9", "track.rail_length"),
+            ("mesh.rail_element_length=1e-9", "mesh.rail_element_length"),
+            ("analysis.cutoff_hz=1e7", "analysis.cutoff_hz"),
+            ("mesh.wheel_circumferential_divisions=4000", "mesh.wheel_circumferential_divisions"),
+        ] {
+            let s = scenario(&[set]);
+            // With memory to spare the DOF and mode limits still refuse them.
+            for available in [Some(16e9), None] {
+                let error = ModelSize::estimate(&s).check(&s, available).unwrap_err().to_string();
+                assert!(error.contains(key) && error.contains("--force"), "{set}: {error}");
+            }
+        }
+    }
+}
