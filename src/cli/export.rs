@@ -14,7 +14,7 @@ use crate::output::check_writable;
 use crate::render::caption::caption_panel;
 use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
 use crate::render::surface::SceneGeometry;
-use crate::render::{FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
+use crate::render::{ColourBy, FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::cache::AnalysisCache;
 use crate::solver::analysis::stability::ComplexEigenvalue;
@@ -142,6 +142,7 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
     };
     let mut scene = ModeScene::new(chosen.geometry);
     scene.set_mode(&chosen.shape)?;
+    let colour = ColourBy::Displacement;
     let caption = if args.no_caption {
         None
     } else {
@@ -153,6 +154,7 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
                 chosen.eigenvalue.damping_ratio,
                 1e3 * chosen.eigenvalue.wavelength
             ),
+            format!("colour bar (right): {}, 0 at its foot, 1 at its top", colour.legend().unwrap_or_default()),
         ];
         let px = (height as f32 / 32.0).max(12.0);
         Some(std::sync::Arc::new(caption_panel(&lines, px)?))
@@ -166,6 +168,7 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
         height,
         show_sleepers: !args.no_sleepers,
         show_springs: args.springs,
+        colour,
         ..Default::default()
     };
     let report = write_frames(&mut renderer, &scene, &settings, args.frames, out, args.gif.as_deref().map(Path::new))?;

@@ -42,5 +42,5 @@ pub mod surface;
 
 pub use camera::{Camera, OrbitCamera, View, ViewPreset};
 pub use gpu::{Gpu, RenderError};
-pub use renderer::{ColourBy, FrameSettings, Renderer};
+pub use renderer::{colour_bar_fractions, ColourBy, FrameSettings, Renderer};
 pub use scene::ModeScene;

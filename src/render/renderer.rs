@@ -26,6 +26,27 @@ pub enum ColourBy {
     Plain,
 }
 
+impl ColourBy {
+    /// What the colour bar measures, for its labels: both colourings are
+    /// relative to the largest displacement of a drawn point over the cycle
+    /// (0 at the bar's foot, 1 at its top); None for plain steel.
+    pub fn legend(self) -> Option<&'static str> {
+        match self {
+            ColourBy::Displacement => Some("|u(θ)| / largest |u| over the cycle"),
+            ColourBy::Amplitude => Some("|φ| envelope / its largest"),
+            ColourBy::Plain => None,
+        }
+    }
+}
+
+/// Where the colour bar sits in a frame `width` pixels wide, as fractions of
+/// the frame from its top left: [left, top, right, bottom] (the shader's
+/// rectangle, for labels drawn beside it).
+pub fn colour_bar_fractions(width: f32) -> [f32; 4] {
+    let right = 1.0 - BAR_MARGIN_PX / width;
+    [right - BAR_WIDTH_PX / width, (1.0 - BAR_HEIGHT) / 2.0, right, (1.0 + BAR_HEIGHT) / 2.0]
+}
+
 /// Everything that decides one frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameSettings {

@@ -8,7 +8,9 @@ use eframe::egui;
 use eframe::egui_wgpu;
 
 use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
-use crate::render::{ColourBy, FrameSettings, Gpu, ModeScene, OrbitCamera, RenderError, Renderer, View, ViewPreset};
+use crate::render::{
+    colour_bar_fractions, ColourBy, FrameSettings, Gpu, ModeScene, OrbitCamera, RenderError, Renderer, View, ViewPreset,
+};
 
 use super::live::Structure;
 
@@ -183,6 +185,7 @@ impl ModeView {
                 self.last_size = (w, h);
                 let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
                 ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+                colour_bar_labels(ui, rect, w as f32, display.colour);
             }
             Err(e) => self.error = Some(e.to_string()),
         }
@@ -231,4 +234,24 @@ impl ModeView {
             .map_err(|e| e.to_string())?;
         Ok(format!("{} frames in {}, GIF {}", report.files.len(), dir.display(), gif.display()))
     }
+}
+
+/// The colour bar's scale beside it (1 at the top, 0 at the foot) and what
+/// it measures above it, dark text on light panels over the rendered frame
+/// (readable on a dark scene as on the sky).
+fn colour_bar_labels(ui: &egui::Ui, rect: egui::Rect, width_px: f32, colour: ColourBy) {
+    let Some(legend) = colour.legend() else { return };
+    let [left, top, right, bottom] = colour_bar_fractions(width_px);
+    let at = |fx: f32, fy: f32| rect.min + egui::vec2(fx * rect.width(), fy * rect.height());
+    let painter = ui.painter();
+    let label = |pos: egui::Pos2, align: egui::Align2, text: &str| {
+        let ink = egui::Color32::from_gray(20);
+        let galley = painter.layout_no_wrap(text.to_string(), egui::FontId::proportional(13.0), ink);
+        let place = align.anchor_size(pos, galley.size());
+        painter.rect_filled(place.expand(2.0), 3.0, egui::Color32::from_white_alpha(215));
+        painter.galley(place.min, galley, ink);
+    };
+    label(at(left, top) - egui::vec2(6.0, 0.0), egui::Align2::RIGHT_CENTER, "1");
+    label(at(left, bottom) - egui::vec2(6.0, 0.0), egui::Align2::RIGHT_CENTER, "0");
+    label(at(right, top) - egui::vec2(0.0, 10.0), egui::Align2::RIGHT_BOTTOM, legend);
 }
