@@ -55,6 +55,9 @@ impl Progress for Bar {
     fn failed(&self, message: &str) {
         self.0.println(format!("failed: {message}"));
     }
+    fn no_state(&self, message: &str) {
+        self.0.println(format!("no static state: {message}"));
+    }
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
@@ -105,7 +108,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let outcome = run_sweep(&plan, options, Some(&stream), &stop, &Bar(bar.clone()));
     bar.finish_and_clear();
     outcome.table.write(&table_path)?;
-    let solved = plan.combinations.len() - outcome.failures.len() - outcome.skipped;
+    let solved = plan.combinations.len() - outcome.failures.len() - outcome.no_state.len() - outcome.skipped;
     let unstable = outcome.table.rows.iter().filter(|r| r.unstable).count();
     say!(
         "{solved} of {} parameter sets solved ({} normal-mode analyses): {} modes, {unstable} unstable (zeta < {}) -> {}",
@@ -116,6 +119,12 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         table_path.display()
     );
     say!("complex step: {}", outcome.methods.iter().map(|(m, n)| format!("{n} by {m}")).collect::<Vec<_>>().join(", "));
+    if let Some(first) = outcome.no_state.first() {
+        say!(
+            "{} parameter sets have no static state, so no rows (a wheel lifts off at their μ; `railmodes statics` gives the window); first: {first}",
+            outcome.no_state.len()
+        );
+    }
     let t = &outcome.timings;
     let seconds = |d: &[std::time::Duration]| d.iter().map(|d| d.as_secs_f64()).sum::<f64>();
     say!(

@@ -18,8 +18,9 @@ use rayon::prelude::*;
 use super::plan::{Combination, Plan};
 use super::table::{Row, RowStream, Table};
 use super::track::{frequency_similarity, track_line, LINK_THRESHOLD};
+use crate::solver::analysis::friction::ComplexError;
 use crate::solver::analysis::stability::{mac, ComplexEigenvalue, EigenMethod};
-use crate::solver::analysis::{Analysis, Shapes};
+use crate::solver::analysis::{Analysis, AnalysisError, Shapes};
 
 /// What every solve of the sweep shares.
 #[derive(Clone, Copy, Debug)]
@@ -39,6 +40,9 @@ pub trait Progress: Sync {
     fn finished(&self) {}
     /// A parameter set failed; `message` names it and the cause.
     fn failed(&self, _message: &str) {}
+    /// A parameter set has no static state (a wheel lifts off); `message`
+    /// names it and the wheel.
+    fn no_state(&self, _message: &str) {}
 }
 
 /// No progress reports.
@@ -74,6 +78,9 @@ pub struct SweepOutcome {
     pub table: Table,
     /// One line per parameter set that failed.
     pub failures: Vec<String>,
+    /// One line per parameter set with no static state (a wheel lifts off
+    /// at its μ): not a failure, a state the model does not have.
+    pub no_state: Vec<String>,
     /// Parameter sets not started because `stop` was raised.
     pub skipped: usize,
     /// How many solved sets each method of the complex step solved.
@@ -102,6 +109,7 @@ pub fn run(
     }
     let links = Mutex::new(Links { plan, group_of, waiting: HashMap::new(), pairs: HashMap::new() });
     let failures = Mutex::new(Vec::new());
+    let no_state = Mutex::new(Vec::new());
     let fail = |message: String| {
         progress.failed(&message);
         progress.finished();
@@ -147,6 +155,12 @@ pub fn run(
                         sets.lock().unwrap_or_else(|p| p.into_inner()).push(set);
                         progress.finished();
                     }
+                    Err(AnalysisError::Complex(ComplexError::Statics(e))) => {
+                        let message = format!("{}: {e}", describe(plan, combination));
+                        progress.no_state(&message);
+                        progress.finished();
+                        no_state.lock().unwrap_or_else(|p| p.into_inner()).push(message);
+                    }
                     Err(e) => fail(format!("{}: {e}", describe(plan, combination))),
                 }
                 0
@@ -170,6 +184,7 @@ pub fn run(
     SweepOutcome {
         table: Table { keys: plan.variables.iter().map(|v| v.key.clone()).collect(), rows },
         failures: failures.into_inner().unwrap_or_else(|p| p.into_inner()),
+        no_state: no_state.into_inner().unwrap_or_else(|p| p.into_inner()),
         skipped,
         methods,
         timings,
@@ -182,8 +197,8 @@ fn solve(
     member: usize,
     c: &Combination,
     options: SweepOptions,
-) -> Result<(SolvedSet, Vec<Col<c64>>), String> {
-    let solution = analysis.solve(&c.parameters, options.band, Shapes::None).map_err(|e| e.to_string())?;
+) -> Result<(SolvedSet, Vec<Col<c64>>), AnalysisError> {
+    let solution = analysis.solve(&c.parameters, options.band, Shapes::None)?;
     let mut order: Vec<usize> = (0..solution.eigenvalues.len()).collect();
     order.sort_by(|&a, &b| solution.eigenvalues[a].frequency_hz.total_cmp(&solution.eigenvalues[b].frequency_hz));
     let set = SolvedSet {

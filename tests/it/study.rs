@@ -220,6 +220,24 @@ fn sweep_rows_equal_single_solves_and_merged_shards_equal_the_sweep() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A μ at which a wheel lifts off (0.9 on the curved scenario: N_R < 0,
+/// `railmodes statics`) is a parameter set with no static state: named in
+/// the summary, no rows in the table, and not a failure of the sweep.
+#[test]
+fn a_lift_off_set_is_reported_and_the_sweep_goes_on() {
+    let dir = scratch("lift-off");
+    let out = dir.join("sweep");
+    let mut args = coarse(&["sweep", "--scenario", CURVED, "--quiet", "--out", out.to_str().unwrap()]);
+    args.extend(["--vary", "mu=0.4,0.9"]);
+    let stdout = succeeds(&args);
+    assert!(stdout.contains("1 of 2 parameter sets solved"), "{stdout}");
+    assert!(stdout.contains("1 parameter sets have no static state"), "{stdout}");
+    assert!(stdout.contains("friction.mu=0.9") && stdout.contains("would lift off"), "{stdout}");
+    let table = Table::read(&out.join("modes.csv")).unwrap();
+    assert!(!table.rows.is_empty() && table.rows.iter().all(|r| r.mu == 0.4), "{:?}", table.rows.first());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Raises the stop flag when the first parameter set is finished, as the
 /// Ctrl-C handler does.
 struct StopAfterFirst<'a>(&'a AtomicBool);
