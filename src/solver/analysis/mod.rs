@@ -120,7 +120,11 @@ impl Analysis {
         shapes: Shapes,
         timings: &mut Timings,
     ) -> Result<ComplexSolution, AnalysisError> {
-        let found = timings.time("complex eigenpairs", || self.stability.eigenpairs(parameters, band))?;
+        let stage = match self.stability.is_damped(parameters)? {
+            true => "complex eigenpairs (dense step: dampers)",
+            false => "complex eigenpairs",
+        };
+        let found = timings.time(stage, || self.stability.eigenpairs(parameters, band))?;
         let (eigenvalues, modal): (Vec<ComplexEigenvalue>, Vec<Col<c64>>) = found.pairs.into_iter().unzip();
         let locations = timings.time("mode locations", || self.stability.locations(&modal));
         let wanted = |e: &ComplexEigenvalue| match shapes {

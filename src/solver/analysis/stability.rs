@@ -383,6 +383,15 @@ impl Stability {
         outside
     }
 
+    /// Whether these parameters put dampers in the pencil: its eigenpairs
+    /// then come from the dense QR on the shipped models (the damped secular
+    /// path's vectors miss their check there), which the stage name of a
+    /// solve says while it runs.
+    pub fn is_damped(&self, params: &SolveParameters) -> Result<bool, ComplexError> {
+        let (coupling, _) = params.coupling(&self.statics)?;
+        Ok(self.modal.low_rank(&coupling)?.is_none())
+    }
+
     /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),
     /// most unstable first, and how they were found. Undamped pencils take
     /// the secular equation (`secular`), O(k²); the dense QR of the
