@@ -382,18 +382,22 @@ impl ModalFriction {
         })
     }
 
+    /// Whether dampers with these coefficients (one per group) enter the
+    /// pencil: a coefficient that is not zero on a group with entries.
+    pub fn has_dampers(&self, damping: &[f64]) -> bool {
+        self.modal_damping
+            .iter()
+            .zip(&self.rows_damping)
+            .zip(damping)
+            .any(|((modal, rows), &c)| c != 0.0 && (modal.norm_max() != 0.0 || rows.norm_max() != 0.0))
+    }
+
     /// The pencil in the factored form of [`LowRankPencil`], when the
     /// coupling has no damper (none with a coefficient and entries); the
     /// friction–velocity slope term is low-rank and kept.
     pub fn low_rank(&self, p: &Coupling) -> Result<Option<LowRankPencil>, ComplexError> {
         let (g_inv, slope_gain) = self.gains(p)?;
-        let damped = self
-            .modal_damping
-            .iter()
-            .zip(&self.rows_damping)
-            .zip(&p.damping)
-            .any(|((modal, rows), &c)| c != 0.0 && (modal.norm_max() != 0.0 || rows.norm_max() != 0.0));
-        if damped {
+        if self.has_dampers(&p.damping) {
             return Ok(None);
         }
         let u = Mat::from_fn(self.influence.nrows(), self.influence.ncols(), |i, c| {

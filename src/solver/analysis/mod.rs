@@ -120,7 +120,7 @@ impl Analysis {
         shapes: Shapes,
         timings: &mut Timings,
     ) -> Result<ComplexSolution, AnalysisError> {
-        let stage = match self.stability.is_damped(parameters)? {
+        let stage = match self.stability.is_damped(parameters) {
             true => "complex eigenpairs (dense step: dampers)",
             false => "complex eigenpairs",
         };

@@ -387,9 +387,8 @@ impl Stability {
     /// then come from the dense QR on the shipped models (the damped secular
     /// path's vectors miss their check there), which the stage name of a
     /// solve says while it runs.
-    pub fn is_damped(&self, params: &SolveParameters) -> Result<bool, ComplexError> {
-        let (coupling, _) = params.coupling(&self.statics)?;
-        Ok(self.modal.low_rank(&coupling)?.is_none())
+    pub fn is_damped(&self, params: &SolveParameters) -> bool {
+        self.modal.has_dampers(&params.damping.coefficients())
     }
 
     /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),

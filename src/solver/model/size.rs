@@ -12,8 +12,6 @@
 //! capped by the DOFs. The dense k × k and 2k × 2k matrices of the complex
 //! step then dominate memory and time as k grows.
 
-use serde::Serialize;
-
 use crate::solver::scenario::Scenario;
 
 /// Above this many normal modes a scenario is refused unless allowed: the
@@ -44,7 +42,7 @@ const BYTES_PER_ENTRY: f64 = 32.0;
 const DENSE_BYTES_PER_K2: f64 = 3.0 * 8.0 + 4.0 * 8.0 + 4.0 * 16.0 * 2.0;
 
 /// The estimated size and cost of a scenario's analysis.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelSize {
     pub nodes: f64,
     pub dofs: f64,

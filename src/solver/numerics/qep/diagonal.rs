@@ -527,16 +527,8 @@ impl Change<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::numerics::qep::test_numbers::numbers;
     use crate::solver::numerics::qep::{quadratic_eigenpairs, quadratic_eigenvalues, QuadraticPencil};
-
-    /// Deterministic numbers in [−1, 1).
-    fn numbers(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-    }
 
     /// A damped pencil like the model's: ascending ω² with a twin pair, a
     /// full symmetric modal damping of a few per cent, couplings strong

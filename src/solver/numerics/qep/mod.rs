@@ -75,3 +75,16 @@ pub fn check_traces(trace: f64, trace2: f64, trace2_scale: f64, values: &[c64]) 
     }
     Ok(())
 }
+
+/// Test pencils' entries, the same in every run.
+#[cfg(test)]
+pub(crate) mod test_numbers {
+    /// Deterministic numbers in [−1, 1).
+    pub fn numbers(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+}
