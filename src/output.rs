@@ -42,8 +42,11 @@ pub fn write_atomic(
 }
 
 /// Fails early, before any long computation, when `path` could not be
-/// written: its directory is missing or not writable.
+/// written: it is a directory, or its directory is missing or not writable.
 pub fn check_writable(path: &Path) -> Result<(), OutputError> {
+    if path.is_dir() {
+        return Err(OutputError::new(path, "is a directory, not a file"));
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -51,6 +54,28 @@ pub fn check_writable(path: &Path) -> Result<(), OutputError> {
     let probe = dir.join(format!(".railmodes-probe{}", std::process::id()));
     File::create(&probe).map_err(|e| OutputError::new(path, e))?;
     std::fs::remove_file(&probe).map_err(|e| OutputError::new(path, e))
+}
+
+/// Fails early when the output directory `dir` could not be made or written:
+/// it is a file, or the nearest ancestor that exists is not a writable
+/// directory. Nothing is created.
+pub fn check_dir_creatable(dir: &Path) -> Result<(), OutputError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::new(dir, "is a file, not a directory"));
+    }
+    let mut existing = dir;
+    while !existing.exists() {
+        existing = match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
+    if !existing.is_dir() {
+        return Err(OutputError::new(dir, format!("{} is not a directory", existing.display())));
+    }
+    let probe = existing.join(format!(".railmodes-probe{}", std::process::id()));
+    File::create(&probe).map_err(|e| OutputError::new(dir, e))?;
+    std::fs::remove_file(&probe).map_err(|e| OutputError::new(dir, e))
 }
 
 /// Creates a directory (and its parents) for output, with a clear error.

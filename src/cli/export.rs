@@ -10,8 +10,8 @@ use faer::c64;
 use super::CliError;
 use crate::export::frames::write_frames;
 use crate::export::solution::read_solution;
-use crate::output::check_writable;
-use crate::render::caption::caption_panel;
+use crate::output::{check_dir_creatable, check_writable};
+use crate::render::caption::{caption_panel, mode_caption};
 use crate::render::frame::{suggested_samples, OFFSCREEN_FORMAT};
 use crate::render::surface::SceneGeometry;
 use crate::render::{ColourBy, FrameSettings, Gpu, ModeScene, Renderer, View, ViewPreset};
@@ -109,6 +109,9 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
     if args.mode.is_none() && !args.most_unstable {
         return Err(CliError::Usage("choose the mode to draw: --mode K or --most-unstable".into()));
     }
+    if args.frames == 0 {
+        return Err(CliError::argument("--frames", "must be at least 1"));
+    }
     if args.mode == Some(0) {
         return Err(CliError::argument("--mode", "counts from 1"));
     }
@@ -121,10 +124,9 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
             format!("{}: the directory is not empty (frames go into a new or empty one)", args.out),
         ));
     }
-    for path in [Some(out), args.gif.as_deref().map(Path::new)].into_iter().flatten() {
-        if !path.exists() {
-            check_writable(path)?;
-        }
+    check_dir_creatable(out)?;
+    if let Some(gif) = &args.gif {
+        check_writable(Path::new(gif))?;
     }
 
     let gpu = Gpu::headless()?;
@@ -146,14 +148,10 @@ pub fn run(args: &ExportArgs) -> Result<(), CliError> {
     let caption = if args.no_caption {
         None
     } else {
+        let [what, mode] = mode_caption(&chosen.name, chosen.mu, &chosen.eigenvalue);
         let lines = [
-            format!("{} · μ = {:.3}", chosen.name, chosen.mu),
-            format!(
-                "f = {:.2} Hz · ζ = {:.4} · wavelength {:.1} mm",
-                chosen.eigenvalue.frequency_hz,
-                chosen.eigenvalue.damping_ratio,
-                1e3 * chosen.eigenvalue.wavelength
-            ),
+            what,
+            mode,
             format!("colour bar (right): {}, 0 at its foot, 1 at its top", colour.legend().unwrap_or_default()),
         ];
         let px = (height as f32 / 32.0).max(12.0);

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{CliError, ScenarioArgs};
 use crate::export::export_matrices;
-use crate::output::{check_writable, write_atomic};
+use crate::output::{check_dir_creatable, check_writable, write_atomic};
 use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::analysis::timings::Timings;
 use crate::solver::model::statics::{JournalLoads, StaticContactForces};
@@ -54,6 +54,9 @@ struct ModesReport<'a> {
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     for path in args.json.iter().chain(&args.csv) {
         check_writable(path)?;
+    }
+    if let Some(dir) = &args.export_matrices {
+        check_dir_creatable(dir)?;
     }
     let mut timings = Timings::default();
     let scenario = args.scenario.load()?;

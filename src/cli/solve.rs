@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use super::modes::{print_model, print_statics};
 use super::{BandArgs, CliError, ScenarioArgs};
 use crate::export::{export_matrices, export_reduced_system, solution_csv, solution_json};
-use crate::output::check_writable;
+use crate::output::{check_dir_creatable, check_writable};
 use crate::solver::analysis::cache::AnalysisCache;
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, ComplexSolution, Shapes};
@@ -53,6 +53,9 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     // Output paths are checked before the solve, not after a minute of work.
     for path in [&args.json, &args.csv].into_iter().flatten() {
         check_writable(Path::new(path))?;
+    }
+    if let Some(dir) = &args.export_matrices {
+        check_dir_creatable(Path::new(dir))?;
     }
     let shapes = match args.shapes {
         ShapeChoice::None => Shapes::None,

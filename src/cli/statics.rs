@@ -29,8 +29,11 @@ pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
     if !(low.is_finite() && high.is_finite() && 0.0 <= low && low < high) {
         return Err(bad());
     }
-    if args.steps < 2 {
-        return Err(CliError::argument("--steps", format!("must be at least 2, got {}", args.steps)));
+    // A table longer than this is no table to read; and a typo (1e12 rows)
+    // would print for hours.
+    const MAX_STEPS: usize = 100_000;
+    if !(2..=MAX_STEPS).contains(&args.steps) {
+        return Err(CliError::argument("--steps", format!("must lie in 2..={MAX_STEPS}, got {}", args.steps)));
     }
     let scenario = args.scenario.load()?;
     let problem = static_problem(&scenario)?;

@@ -53,6 +53,15 @@ pub fn run(args: &ThresholdArgs) -> Result<(), CliError> {
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(CliError::argument("--tolerance", format!("must be a positive number, got {tolerance}")));
     }
+    // Each halving is a solve: finer than this is past what ζ's accuracy
+    // (and the number of solves a user waits for) can resolve.
+    let finest = 1e-9 * (range.1 - range.0).abs();
+    if tolerance < finest {
+        return Err(CliError::argument(
+            "--tolerance",
+            format!("must be at least 1e-9 of the range, {finest:e}, got {tolerance:e}"),
+        ));
+    }
     let path = &args.scenario.scenario;
     let text = std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::Unreadable { path: path.clone(), cause: e.to_string() })?;

@@ -6,6 +6,25 @@ use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use image::{Rgba, RgbaImage};
 
 use super::RenderError;
+use crate::solver::analysis::stability::ComplexEigenvalue;
+
+/// The caption of a mode, the same in exported frames and in the viewer:
+/// what was solved, the mode's frequency, damping ratio and wavelength, and
+/// how fast it grows (σ = Re λ, and the amplitude's factor per cycle,
+/// e^(2πσ/ω) = e^(−πζ)).
+pub fn mode_caption(name: &str, mu: f64, mode: &ComplexEigenvalue) -> [String; 2] {
+    [
+        format!("{name} · μ = {mu:.3}"),
+        format!(
+            "f = {:.2} Hz · ζ = {:.4} · wavelength {:.1} mm · σ = {:+.2} 1/s, ×{:.3} per cycle",
+            mode.frequency_hz,
+            mode.damping_ratio,
+            1e3 * mode.wavelength,
+            mode.real,
+            (-std::f64::consts::PI * mode.damping_ratio).exp()
+        ),
+    ]
+}
 
 /// Dark text on a translucent light panel, lines `px` pixels high.
 pub fn caption_panel(lines: &[String], px: f32) -> Result<RgbaImage, RenderError> {

@@ -56,9 +56,13 @@ pub enum SearchError {
     UnknownKey { key: String, valid: String },
     #[error("{key}={value}: {cause}")]
     Evaluation { key: String, value: f64, cause: String },
-    #[error("{key}: {cause}")]
+    #[error("{key}={value} (an end of --range): {cause}")]
+    RangeEnd { key: String, value: f64, cause: String },
+    #[error("{key}: {cause}; give another --range")]
     NoCrossing { key: String, cause: String },
-    #[error("{key}: the static state exists nowhere in {low}:{high} (a wheel lifts off throughout)")]
+    #[error(
+        "{key}: the static state exists nowhere in {low}:{high} (a wheel lifts off throughout); give another --range"
+    )]
     NoStaticState { key: String, low: f64, high: f64 },
 }
 
@@ -99,7 +103,10 @@ impl<'a> Search<'a> {
         analyses: &mut AnalysisCache,
     ) -> Result<Found, SearchError> {
         for x in [interval.0, interval.1] {
-            self.scenario(x)?;
+            self.scenario(x).map_err(|e| match e {
+                SearchError::Evaluation { key, value, cause } => SearchError::RangeEnd { key, value, cause },
+                other => other,
+            })?;
         }
         let interval = self.admissible(interval)?;
         let runs = analyses.runs();

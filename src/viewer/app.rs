@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use eframe::{egui, egui_wgpu};
 
+use crate::render::caption::mode_caption;
 use crate::render::ViewPreset;
 use crate::solver::analysis::stability::ComplexEigenvalue;
 use crate::solver::scenario::Scenario;
@@ -260,17 +261,18 @@ impl ViewerApp {
         result.unwrap_or_else(|e| format!("error: {e}"))
     }
 
-    /// The 3D view, under a caption of the mode in presentation mode.
+    /// The 3D view under the mode's caption (the exported frames' own), large
+    /// in presentation mode with its keys.
     fn central(&mut self, ui: &mut egui::Ui) {
-        if self.presentation {
-            if let Some(mode) = &self.session.shape {
+        if let Some(mode) = &self.session.shape {
+            let mu = self.session.current().map_or(f64::NAN, |s| s.parameters.mu);
+            let [what, values] = mode_caption(&self.session.edit.name, mu, &mode.eigenvalue);
+            if self.presentation {
                 ui.heading(format!(
-                    "{:.1} Hz   ζ = {:+.4}   λ = {:.1} mm   μ = {:.2}    (space: play, up/down: mode, left/right: phase, +/-: amplitude, Esc: exit)",
-                    mode.eigenvalue.frequency_hz,
-                    mode.eigenvalue.damping_ratio,
-                    mode.eigenvalue.wavelength * 1e3,
-                    self.session.current().map_or(f64::NAN, |s| s.parameters.mu),
+                    "{values}    (space: play, up/down: mode, left/right: phase, +/-: amplitude, Esc: exit)"
                 ));
+            } else {
+                ui.label(format!("{what} · {values}"));
             }
         }
         match &mut self.view {

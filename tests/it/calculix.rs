@@ -19,6 +19,8 @@ use railmodes::solver::model::Model;
 use railmodes::solver::numerics::eigen::{count_below, modes_below, LanczosOptions};
 use railmodes::solver::scenario::Scenario;
 
+use crate::support::railmodes;
+
 const SCENARIO: &str = "assets/curved-r300.toml";
 /// Non-zero modes compared.
 const COMPARED: usize = 20;
@@ -34,10 +36,6 @@ fn work_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("railmodes-calculix-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn railmodes(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_railmodes")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap()
 }
 
 /// Eigenvalues ω² (rad/s)² of ccx's .dat file, in mode order.

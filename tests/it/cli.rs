@@ -1,11 +1,9 @@
 //! The `railmodes` binary as a user meets it: bad input gives one line on
 //! stderr and a non-zero exit, never a panic or a half-written file.
 
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn railmodes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railmodes")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap()
-}
+use crate::support::railmodes;
 
 /// Asserts a clean failure: non-zero exit, exactly one stderr line that
 /// contains `needle`, no panic.

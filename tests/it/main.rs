@@ -10,12 +10,15 @@
 //! - [`render`]: the renderer on lavapipe.
 //! - [`second_solver`]: scipy/LAPACK on the exported matrices.
 //! - [`study`]: sweeps, shards, merge, threshold.
+//! - [`fuzz`]: seeded mutations of scenario files, arguments and JSON input.
 //! - [`viewer`]: the viewer in egui's harness and in an Xvfb window.
 mod calculix;
 mod cli;
 mod formats;
+mod fuzz;
 mod mechanism;
 mod render;
 mod second_solver;
 mod study;
+mod support;
 mod viewer;

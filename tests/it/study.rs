@@ -5,13 +5,15 @@
 //! and thresholds confirmed by independent `solve` runs on either side.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use railmodes::study::plan::Plan;
 use railmodes::study::sweep::{run, Progress, SweepOptions};
 use railmodes::study::table::{RowStream, Table};
 use railmodes::study::vary::parse_all;
+
+use crate::support::railmodes;
 
 const CURVED: &str = "assets/curved-r300.toml";
 /// A coarse mesh on 12 m rails (seconds per normal-mode analysis) and a
@@ -24,10 +26,6 @@ const COARSE: [&str; 5] = [
     "analysis.cutoff_hz=800",
 ];
 const BAND: &str = "20:400";
-
-fn railmodes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railmodes")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap()
-}
 
 fn succeeds(args: &[&str]) -> String {
     let out = railmodes(args);

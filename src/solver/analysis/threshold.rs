@@ -103,6 +103,10 @@ pub fn bisect<E>(
     };
     while (bad - stable).abs() > tolerance {
         let mid = 0.5 * (stable + bad);
+        // Adjacent floating-point numbers: the bracket cannot shrink further.
+        if mid == stable || mid == bad {
+            break;
+        }
         match at(mid)? {
             Some(m) if m.damping_ratio < zeta => {
                 bad = mid;

@@ -237,7 +237,7 @@ impl Scenario {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Syntax {
             path: origin.to_string(),
             line: e.span().map(|s| text[..s.start].lines().count().max(1)).unwrap_or(0),
-            message: e.message().to_string(),
+            message: e.message().replace('\n', " "),
         })?;
         let valid = valid_keys(&table);
         for item in overrides {
@@ -254,6 +254,10 @@ impl Scenario {
 
     /// Checks physical admissibility, naming the first offending field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        // Far above any physical value of these inputs (E = 2.1e11 Pa is the
+        // largest), and far below where the pencil's entries overflow: a
+        // damper of 1e300 N s/m made the dense eigen solve return NaN.
+        const MAGNITUDE_LIMIT: f64 = 1e15;
         let positive = [
             ("vehicle.speed_kmh", self.vehicle.speed_kmh),
             ("suspension.k_vertical", self.suspension.k_vertical),
@@ -290,23 +294,29 @@ impl Scenario {
         let field = |f: &str, m: String| Err(ScenarioError::Field { field: f.into(), message: m });
         for (name, v) in positive.iter().chain(&non_negative).chain(&finite) {
             if !v.is_finite() {
-                return field(name, format!("must be a finite number, got {v}"));
+                return field(name, format!("must be a finite number, got {}", shown(*v)));
+            }
+            if v.abs() > MAGNITUDE_LIMIT {
+                return field(
+                    name,
+                    format!("must be at most {MAGNITUDE_LIMIT:e} in magnitude (SI units), got {}", shown(*v)),
+                );
             }
         }
         for (name, v) in positive {
             if v <= 0.0 {
-                return field(name, format!("must be positive, got {v}"));
+                return field(name, format!("must be positive, got {}", shown(v)));
             }
         }
         for (name, v) in non_negative {
             if v < 0.0 {
-                return field(name, format!("must not be negative, got {v}"));
+                return field(name, format!("must not be negative, got {}", shown(v)));
             }
         }
         for (name, deg) in [("contact.left_deg", self.contact.left_deg), ("contact.right_deg", self.contact.right_deg)]
         {
             if !(0.0..80.0).contains(&deg) {
-                return field(name, format!("contact angle must lie in [0, 80) degrees, got {deg}"));
+                return field(name, format!("contact angle must lie in [0, 80) degrees, got {}", shown(deg)));
             }
         }
         let fv = &self.friction.velocity;
@@ -316,16 +326,28 @@ impl Scenario {
             ("friction.velocity.mu_kinetic", fv.mu_kinetic),
         ] {
             if !(0.0..=2.0).contains(&mu) {
-                return field(name, format!("must lie in [0, 2], got {mu}"));
+                return field(name, format!("must lie in [0, 2], got {}", shown(mu)));
             }
         }
         if !(fv.decay.is_finite() && fv.decay >= 0.0) {
-            return field("friction.velocity.decay", format!("must be a finite number >= 0 s/m, got {}", fv.decay));
+            return field(
+                "friction.velocity.decay",
+                format!("must be a finite number >= 0 s/m, got {}", shown(fv.decay)),
+            );
+        }
+        // Below this the mass matrix vanishes next to the stiffness (a density
+        // of 1e-300 left K − σM singular at every shift): no solid is this light.
+        const LIGHTEST: f64 = 1.0;
+        if self.material.density < LIGHTEST {
+            return field(
+                "material.density",
+                format!("must be at least {LIGHTEST} kg/m^3, got {}", shown(self.material.density)),
+            );
         }
         if !(0.0..0.5).contains(&self.material.poisson_ratio) {
             return field(
                 "material.poisson_ratio",
-                format!("must lie in [0, 0.5), got {}", self.material.poisson_ratio),
+                format!("must lie in [0, 0.5), got {}", shown(self.material.poisson_ratio)),
             );
         }
         let factor = self.analysis.wheelset_cutoff_factor;
@@ -333,7 +355,8 @@ impl Scenario {
             return field(
                 "analysis.wheelset_cutoff_factor",
                 format!(
-                    "must be 0 (no reduction) or at least 1 (modes up to that multiple of cutoff_hz), got {factor}"
+                    "must be 0 (no reduction) or at least 1 (modes up to that multiple of cutoff_hz), got {}",
+                    shown(factor)
                 ),
             );
         }
@@ -344,21 +367,46 @@ impl Scenario {
                 format!("must be even and at least 8, got {}", self.mesh.wheel_circumferential_divisions),
             );
         }
-        if self.track.sleeper_width >= self.track.sleeper_spacing {
-            return field("track.sleeper_width", "must be smaller than track.sleeper_spacing".into());
+        let spacing = self.track.sleeper_spacing;
+        if self.track.sleeper_width >= spacing {
+            return field(
+                "track.sleeper_width",
+                format!(
+                    "must be smaller than `track.sleeper_spacing` = {} m, got {}",
+                    shown(spacing),
+                    shown(self.track.sleeper_width)
+                ),
+            );
+        }
+        if self.track.rail_length <= 2.0 * spacing {
+            return field(
+                "track.rail_length",
+                format!(
+                    "must be more than twice `track.sleeper_spacing` (a sleeper on each side of the wheelset), {} m, got {}",
+                    shown(2.0 * spacing),
+                    shown(self.track.rail_length)
+                ),
+            );
         }
         if self.track.wheel_offset.abs() > self.track.sleeper_spacing / 2.0 {
             return field(
                 "track.wheel_offset",
                 format!(
-                    "must lie within half a sleeper bay, |offset| <= sleeper_spacing/2 = {} m, got {}",
-                    self.track.sleeper_spacing / 2.0,
-                    self.track.wheel_offset
+                    "must lie within half a sleeper bay, |offset| <= `track.sleeper_spacing`/2 = {} m, got {}",
+                    shown(self.track.sleeper_spacing / 2.0),
+                    shown(self.track.wheel_offset)
                 ),
             );
         }
         if self.mesh.rail_element_length > self.track.sleeper_spacing / 2.0 {
-            return field("mesh.rail_element_length", "must be at most half the sleeper spacing".into());
+            return field(
+                "mesh.rail_element_length",
+                format!(
+                    "must be at most half of `track.sleeper_spacing`, {} m, got {}",
+                    shown(spacing / 2.0),
+                    shown(self.mesh.rail_element_length)
+                ),
+            );
         }
         Ok(())
     }
@@ -394,6 +442,16 @@ impl Scenario {
     pub fn wheelset_cutoff_omega2(&self) -> Option<f64> {
         let factor = self.analysis.wheelset_cutoff_factor;
         (factor > 0.0).then(|| factor * factor * self.cutoff_omega2())
+    }
+}
+
+/// A number as a one-line message shows it: plain where that is short,
+/// in exponent form where `{}` would print hundreds of digits (1e-300).
+fn shown(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
