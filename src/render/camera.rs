@@ -149,8 +149,21 @@ impl ViewPreset {
         Self::ALL.into_iter().find(|v| v.name() == name)
     }
 
-    /// The orbit camera of this view for a scene's landmarks.
-    pub fn orbit(self, marks: &Landmarks) -> OrbitCamera {
+    /// The orbit camera of this view for a scene's landmarks in a frame of
+    /// width/height `aspect`. The views are framed for 16:9; a narrower frame
+    /// (the viewer's 3D view between its panels) steps back so that the
+    /// same width stays in view.
+    pub fn orbit(self, marks: &Landmarks, aspect: f32) -> OrbitCamera {
+        let mut orbit = self.framed(marks);
+        let framed_for = 16.0 / 9.0;
+        if aspect.is_finite() && aspect > 0.0 && aspect < framed_for {
+            orbit.distance *= framed_for / aspect;
+        }
+        orbit
+    }
+
+    /// The orbit camera of this view in a 16:9 frame.
+    fn framed(self, marks: &Landmarks) -> OrbitCamera {
         let deg = f32::to_radians;
         let radius = marks.wheel_radius as f32;
         let wheelset_centre = Vec3::new(0.0, 0.5 * (marks.wheelset_y[0] + marks.wheelset_y[1]) as f32, -0.3 * radius);
@@ -206,9 +219,10 @@ pub enum View {
 }
 
 impl View {
-    pub fn camera(&self, marks: &Landmarks) -> Camera {
+    /// The camera in a frame of width/height `aspect`.
+    pub fn camera(&self, marks: &Landmarks, aspect: f32) -> Camera {
         match self {
-            View::Preset(preset) => preset.orbit(marks).camera(),
+            View::Preset(preset) => preset.orbit(marks, aspect).camera(),
             View::Orbit(orbit) => orbit.camera(),
         }
     }

@@ -118,7 +118,7 @@ impl FrameSettings {
 
     /// The camera of this frame.
     pub fn camera(&self, scene: &ModeScene) -> Camera {
-        self.view.camera(scene.landmarks())
+        self.view.camera(scene.landmarks(), self.width as f32 / self.height.max(1) as f32)
     }
 
     /// Whether this frame draws the chunks of `layer`.

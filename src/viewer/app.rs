@@ -305,8 +305,8 @@ impl ViewerApp {
         if !self.presentation {
             let pick = egui::Panel::bottom("plots")
                 .resizable(true)
-                .default_size(260.0)
-                .min_size(160.0)
+                .default_size(250.0)
+                .min_size(230.0)
                 .show(ui, |ui| plots::ui(ui, &self.session))
                 .inner;
             self.apply_all(pick);

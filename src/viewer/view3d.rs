@@ -62,6 +62,9 @@ pub struct ModeView {
     pub orbit: Option<OrbitCamera>,
     /// The camera preset asked for last: the first scene starts in it.
     preset: ViewPreset,
+    /// Whether the camera is still that preset, untouched by a drag or zoom:
+    /// then it is refitted to the view's shape every frame (a resized panel).
+    framed: bool,
     /// σ/ω of the mode shown, for the growth display.
     growth_per_radian: f64,
     pub error: Option<String>,
@@ -89,6 +92,7 @@ impl ModeView {
             scene_of: None,
             orbit: None,
             preset: ViewPreset::Wheelset,
+            framed: true,
             growth_per_radian: 0.0,
             error: None,
             last_size: (0, 0),
@@ -124,8 +128,15 @@ impl ModeView {
     /// it arrives.
     pub fn preset(&mut self, preset: ViewPreset) {
         self.preset = preset;
+        self.framed = true;
+        let (w, h) = self.last_size;
+        self.fit(if w > 0 && h > 0 { w as f32 / h as f32 } else { 16.0 / 9.0 });
+    }
+
+    /// The preset's camera for a view of width/height `aspect`.
+    fn fit(&mut self, aspect: f32) {
         if let Some(scene) = &self.scene {
-            self.orbit = Some(preset.orbit(scene.landmarks()));
+            self.orbit = Some(self.preset.orbit(scene.landmarks(), aspect));
         }
     }
 
@@ -154,6 +165,9 @@ impl ModeView {
         self.navigate(ui, &response);
         let ppp = ui.ctx().pixels_per_point();
         let (w, h) = (((size.x * ppp) as u32).max(1), ((size.y * ppp) as u32).max(1));
+        if self.framed {
+            self.fit(w as f32 / h as f32);
+        }
         let (Some(scene), Some(settings)) = (&self.scene, self.settings(display, w, h)) else {
             ui.painter().text(
                 rect.center(),
@@ -194,20 +208,25 @@ impl ModeView {
     fn navigate(&mut self, ui: &egui::Ui, response: &egui::Response) {
         let Some(orbit) = &mut self.orbit else { return };
         let delta = response.drag_delta();
+        let mut moved = false;
         if response.dragged_by(egui::PointerButton::Primary) {
             orbit.orbit(-delta.x * 0.01, delta.y * 0.01);
+            moved = true;
         } else if response.dragged_by(egui::PointerButton::Secondary)
             || response.dragged_by(egui::PointerButton::Middle)
         {
             let per_point = orbit.distance * 0.0015;
             orbit.pan(-delta.x * per_point, delta.y * per_point);
+            moved = true;
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
                 orbit.zoom((-scroll * 0.002).exp());
+                moved = true;
             }
         }
+        self.framed &= !moved;
     }
 
     /// Renders the current view off-screen at `width` × `height` for a PNG.

@@ -3,7 +3,7 @@
 //! background sweep.
 
 use eframe::egui;
-use egui_plot::{HLine, Legend, Plot, PlotPoints, Points, VLine};
+use egui_plot::{uniform_grid_spacer, GridInput, GridMark, HLine, Legend, Plot, PlotPoints, Points, VLine};
 
 use crate::viewer::session::{Session, SessionAction};
 
@@ -24,6 +24,10 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) -> Option<SessionAction> {
         let points: Vec<[f64; 2]> = eigenvalues.iter().map(|e| [e.frequency_hz, e.damping_ratio]).collect();
         let response = Plot::new("stability map")
             .height(height - 24.0)
+            .x_grid_spacer(uniform_grid_spacer(nice_steps))
+            .y_grid_spacer(uniform_grid_spacer(nice_steps))
+            .x_axis_formatter(tick_label)
+            .y_axis_formatter(tick_label)
             .x_axis_label("f [Hz]")
             .y_axis_label("ζ")
             .legend(Legend::default())
@@ -85,6 +89,10 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) -> Option<SessionAction> {
                     points.iter().flat_map(|p| p.eigenvalues.iter().map(move |e| [p.mu, e.damping_ratio])).collect();
                 Plot::new("mu sweep")
                     .height(height - 24.0)
+                    .x_grid_spacer(uniform_grid_spacer(nice_steps))
+                    .y_grid_spacer(uniform_grid_spacer(nice_steps))
+                    .x_axis_formatter(tick_label)
+                    .y_axis_formatter(tick_label)
                     .x_axis_label("μ")
                     .y_axis_label("ζ")
                     .legend(Legend::default())
@@ -97,4 +105,50 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) -> Option<SessionAction> {
         }
     });
     pick.map(SessionAction::Select)
+}
+
+/// Grid steps of 1, 2 or 5 × 10^k: the finest lines at least egui's minimum
+/// spacing apart, the two coarser ones 4× and 10× it, so that one of them
+/// is wide enough for tick labels. egui_plot's default steps are powers of
+/// ten, which on a short ζ axis (±0.08 in 100 points) label only 0.
+fn nice_steps(input: GridInput) -> [f64; 3] {
+    let base = input.base_step_size;
+    [nice_at_least(base), nice_at_least(4.0 * base), nice_at_least(10.0 * base)]
+}
+
+/// A tick's value with the decimals its step needs: 0.05 is "0.05" (egui's
+/// default rounds the decimals of log10(step), writing 0.05 as "0.1").
+fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    format!("{:.*}", decimals(mark.step_size), mark.value)
+}
+
+/// Decimals that show every multiple of `step` exactly (a 1-2-5 step).
+fn decimals(step: f64) -> usize {
+    (-(step.log10() + 1e-9).floor()).max(0.0) as usize
+}
+
+/// The smallest 1, 2 or 5 × 10^k that is at least `x` (> 0).
+fn nice_at_least(x: f64) -> f64 {
+    let power = 10f64.powf(x.log10().floor());
+    [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * power).find(|&step| step >= x * (1.0 - 1e-12)).unwrap_or(10.0 * power)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{decimals, nice_at_least};
+
+    #[test]
+    fn tick_decimals_show_every_multiple_of_the_step() {
+        for (step, places) in [(0.05, 2), (0.1, 1), (0.02, 2), (1.0, 0), (200.0, 0), (0.0005, 4)] {
+            assert_eq!(decimals(step), places, "step {step}");
+        }
+    }
+
+    #[test]
+    fn grid_steps_are_one_two_five_decades() {
+        for (x, step) in [(0.013, 0.02), (0.02, 0.02), (0.021, 0.05), (0.6, 1.0), (7.0, 10.0), (130.0, 200.0), (1e-4, 1e-4)] {
+            let got = nice_at_least(x);
+            assert!((got - step).abs() <= 1e-12 * step, "{x}: {got} != {step}");
+        }
+    }
 }
