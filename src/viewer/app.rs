@@ -301,7 +301,9 @@ impl ViewerApp {
             self.apply_all(actions);
         }
         let (fps, error) = (self.fps(), self.status_error());
-        egui::Panel::bottom("status").show(ui, |ui| self.status_bar.ui(ui, &self.session, fps, error));
+        let force =
+            egui::Panel::bottom("status").show(ui, |ui| self.status_bar.ui(ui, &self.session, fps, error)).inner;
+        self.apply_all(force);
         if !self.presentation {
             let pick = egui::Panel::bottom("plots")
                 .resizable(true)

@@ -10,6 +10,8 @@ use eframe::egui;
 
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::stability::{ComplexEigenvalue, ComplexMode, SolveParameters};
+use crate::solver::model::size::{available_memory, ModelSize};
+use crate::solver::scenario::keys::StructureKey;
 use crate::solver::scenario::Scenario;
 
 use super::live::{
@@ -33,6 +35,8 @@ pub enum SessionAction {
     Select(usize),
     /// Back to the scenario as loaded and the band given at start, solved.
     ResetToScenario,
+    /// Solve the scenario that the size estimate refused, as `--force` does.
+    Force,
 }
 
 /// μ values of the background sweep.
@@ -67,6 +71,12 @@ pub struct Session {
     sweep_key: Option<(usize, SolveParameters, Band)>,
     /// Index into the solution's eigenvalues (most unstable first).
     pub selected: Option<usize>,
+    /// Why the size estimate refused the edited scenario: nothing was
+    /// solved, the last result stays, and the status bar offers to force it.
+    pub refused: Option<String>,
+    /// What the new model asked for last is estimated to cost (a structural
+    /// change only: a μ or damper change reuses the normal modes).
+    pub estimate: Option<String>,
 }
 
 /// What the 3D view has to follow after [`Session::take_replies`].
@@ -102,6 +112,8 @@ impl Session {
             sweep: None,
             sweep_key: None,
             selected: None,
+            refused: None,
+            estimate: None,
         };
         session.resolve();
         session
@@ -122,6 +134,10 @@ impl Session {
                 self.band = self.initial_band;
                 self.resolve();
             }
+            SessionAction::Force => {
+                self.edit.allow_large = true;
+                self.resolve();
+            }
         }
     }
 
@@ -135,8 +151,21 @@ impl Session {
         Ok(())
     }
 
-    /// Asks for a solve of the edited scenario.
+    /// Asks for a solve of the edited scenario. A new model is estimated
+    /// first (arithmetic, `ModelSize`): one the estimate refuses is not
+    /// solved until the user forces it, since the solve runs in this process.
     fn resolve(&mut self) {
+        self.refused = None;
+        self.estimate = None;
+        let structural = self.current().is_none_or(|s| StructureKey::of(&s.scenario) != StructureKey::of(&self.edit));
+        if structural {
+            let size = ModelSize::estimate(&self.edit);
+            if let (Err(e), false) = (size.check(&self.edit, available_memory()), self.edit.allow_large) {
+                self.refused = Some(e.to_string().replace(" or allow it with --force", ""));
+                return;
+            }
+            self.estimate = Some(size.describe());
+        }
         let id = self.solves.submit(SolveRequest { scenario: self.edit.clone(), band: self.band });
         self.asked.push((id, Instant::now()));
     }

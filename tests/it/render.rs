@@ -498,7 +498,7 @@ fn preset_views_render() {
             .unwrap()
             .save(output_dir().join(format!("plain_{}.png", preset.name())))
             .unwrap();
-        let camera = View::Preset(preset).camera(scene.landmarks());
+        let camera = View::Preset(preset).camera(scene.landmarks(), 960.0 / 540.0);
         let p: DVec3 = scene.landmarks().contacts[contact];
         let px = camera.project(p.as_vec3(), 960, 540).unwrap();
         assert!(px.x > 0.0 && px.x < 960.0 && px.y > 0.0 && px.y < 540.0, "{}: contact at {px}", preset.name());

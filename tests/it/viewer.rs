@@ -34,9 +34,13 @@ fn options() -> ViewerOptions {
 
 /// The viewer in egui's harness, its 3D view on the harness's own device.
 fn harness() -> Harness<'static, ViewerApp> {
+    harness_with(options())
+}
+
+fn harness_with(options: ViewerOptions) -> Harness<'static, ViewerApp> {
     std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     let render_state = wgpu::create_render_state(wgpu::default_wgpu_setup(), Default::default());
-    let app = ViewerApp::new(&Default::default(), Some(&render_state), options()).expect("the viewer starts");
+    let app = ViewerApp::new(&Default::default(), Some(&render_state), options).expect("the viewer starts");
     Harness::builder()
         .with_size([1280.0, 800.0])
         .renderer(wgpu::WgpuTestRenderer::from_render_state(render_state))
@@ -101,6 +105,23 @@ fn teaching_preset_shows_the_two_dof_model_and_its_slider_moves_the_full_model()
     assert!(h.query_all_by_label_contains("μ_c = 0.456").next().is_some(), "the 2-DOF threshold is shown");
     h.get_by_role_and_label(Role::Slider, "friction μ (both models)").set_value_accesskit(0.3);
     step_until(&mut h, "the re-solve at μ = 0.3", |app| app.solved_mu() == Some(0.3) && !app.busy());
+}
+
+/// A scenario whose size estimate is refused (the reviewer's 1e9 m rail,
+/// which aborted the process in an allocation): the viewer solves nothing,
+/// says why with the estimate, and offers to force it; the window lives on.
+#[test]
+fn an_oversized_scenario_is_not_solved_until_forced() {
+    let mut options = options();
+    options.overrides.push("track.rail_length=1e9".into());
+    let mut h = harness_with(options);
+    h.run_steps(3);
+    assert!(!h.state().busy(), "nothing may be solving");
+    assert!(h.state().table().is_empty());
+    assert!(h.query_by_label_contains("not solved: the model would").is_some(), "the refusal is on screen");
+    assert!(h.query_by_label_contains("lower track.rail_length").is_some(), "it names the key");
+    assert!(h.query_by_label_contains("--force").is_none(), "the viewer's remedy is its button, not a flag");
+    assert!(h.query_by_label("solve anyway").is_some(), "the viewer offers to force it");
 }
 
 fn railmodes() -> Command {

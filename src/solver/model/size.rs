@@ -33,6 +33,11 @@ const RAIL_LENGTH: f64 = 36.0;
 const CUTOFF_HZ: f64 = 2400.0;
 const DENSE_SECONDS: f64 = 2.76;
 const DENSE_MODES: f64 = 1036.0;
+/// The shipped model's normal-mode stage (assembly, ties, Craig–Bampton,
+/// Lanczos: 0.9 + 0.2 + 4.2 + 1.6 s, README), at its 37 773 DOFs; scaled as
+/// DOFs × modes, a Lanczos run's order of work.
+const NORMAL_MODE_SECONDS: f64 = 7.0;
+const DOFS: f64 = 37773.0;
 /// Stored matrix entries per DOF (K, M, C together, upper and lower), and
 /// bytes per entry while they are assembled (triplet plus compressed).
 const ENTRIES_PER_DOF: f64 = 3.0 * 120.0;
@@ -51,6 +56,8 @@ pub struct ModelSize {
     pub memory: f64,
     /// The damped complex step's dense QR, seconds.
     pub dense_seconds: f64,
+    /// The model and its normal modes, seconds (an order of magnitude).
+    pub normal_mode_seconds: f64,
 }
 
 /// Why a scenario is refused before it is built.
@@ -105,7 +112,20 @@ impl ModelSize {
             normal_modes,
             memory,
             dense_seconds: DENSE_SECONDS * (k / DENSE_MODES).powi(3),
+            normal_mode_seconds: NORMAL_MODE_SECONDS * (dofs / DOFS) * (k / MODES),
         }
+    }
+
+    /// One line for a user about to wait for a new model.
+    pub fn describe(&self) -> String {
+        format!(
+            "about {} DOFs, {} normal modes, {} GB; the normal modes about {} s, a damped dense step {} s",
+            round(self.dofs),
+            round(self.normal_modes),
+            round(self.memory / 1e9),
+            round(self.normal_mode_seconds),
+            round(self.dense_seconds)
+        )
     }
 
     /// Refuses a size above `available` bytes (when known), [`DOF_LIMIT`] or

@@ -146,7 +146,9 @@ mod tests {
 
     #[test]
     fn grid_steps_are_one_two_five_decades() {
-        for (x, step) in [(0.013, 0.02), (0.02, 0.02), (0.021, 0.05), (0.6, 1.0), (7.0, 10.0), (130.0, 200.0), (1e-4, 1e-4)] {
+        for (x, step) in
+            [(0.013, 0.02), (0.02, 0.02), (0.021, 0.05), (0.6, 1.0), (7.0, 10.0), (130.0, 200.0), (1e-4, 1e-4)]
+        {
             let got = nice_at_least(x);
             assert!((got - step).abs() <= 1e-12 * step, "{x}: {got} != {step}");
         }

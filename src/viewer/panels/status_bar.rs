@@ -4,7 +4,7 @@
 
 use eframe::egui;
 
-use crate::viewer::session::Session;
+use crate::viewer::session::{Session, SessionAction};
 
 #[derive(Default)]
 pub struct StatusBar {
@@ -17,13 +17,33 @@ impl StatusBar {
         self.note = Some(note);
     }
 
-    pub fn ui(&self, ui: &mut egui::Ui, session: &Session, fps: Option<f64>, error: Option<String>) {
+    /// Returns `Force` when the user confirms a scenario the size estimate
+    /// refused.
+    pub fn ui(
+        &self,
+        ui: &mut egui::Ui,
+        session: &Session,
+        fps: Option<f64>,
+        error: Option<String>,
+    ) -> Option<SessionAction> {
+        let mut action = None;
         ui.horizontal_wrapped(|ui| {
+            if let Some(refusal) = &session.refused {
+                ui.colored_label(ui.visuals().warn_fg_color, format!("not solved: {refusal}"));
+                if ui.button("solve anyway").on_hover_text("build and solve it all the same (--force)").clicked() {
+                    action = Some(SessionAction::Force);
+                }
+                ui.separator();
+            }
             let progress = session.solves.progress();
             match progress.running {
                 Some((_, elapsed)) => {
                     ui.spinner();
                     ui.label(format!("solving: {} ({:.1} s)", progress.stage, elapsed.as_secs_f64()));
+                    if let Some(estimate) = &session.estimate {
+                        ui.label(format!("new model: {estimate}"))
+                            .on_hover_text("estimated from the scenario's keys before meshing (src/solver/model/size.rs)");
+                    }
                 }
                 None if !session.unanswered() => {
                     if let (Some(e), Some(l)) = (session.solution.elapsed, session.latency) {
@@ -88,5 +108,6 @@ impl StatusBar {
                 ui.label(note);
             }
         });
+        action
     }
 }
