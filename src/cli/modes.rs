@@ -11,8 +11,11 @@ use crate::export::export_matrices;
 use crate::output::{check_dir_creatable, check_writable, write_atomic};
 use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::analysis::timings::Timings;
+use crate::solver::model::contact::Side;
+use crate::solver::model::contact_patch::HertzPatch;
 use crate::solver::model::statics::{JournalLoads, StaticContactForces};
-use crate::solver::model::{Model, ModelCounts};
+use crate::solver::model::{contact_curvatures, Model, ModelCounts};
+use crate::solver::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct ModesArgs {
@@ -64,7 +67,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     print_model(&model);
     let statics = model.static_problem.solve(scenario.friction_at_slip().mu, &JournalLoads::from_scenario(&scenario));
     match &statics {
-        Ok(forces) => print_statics(forces),
+        Ok(forces) => print_statics(forces, &scenario),
         Err(e) => say!("{e}"),
     }
     let statics = statics.ok();
@@ -159,8 +162,9 @@ pub(super) fn print_model(model: &Model) {
     }
 }
 
-/// The static state a solve linearises about, with the roll check's warning.
-pub(super) fn print_statics(s: &StaticContactForces) {
+/// The static state a solve linearises about, with the roll check's warning
+/// and the Hertz patch that its normal forces press at each contact.
+pub(super) fn print_statics(s: &StaticContactForces, scenario: &Scenario) {
     say!(
         "static contact forces at mu = {}: N_L = {:.1} N, N_R = {:.1} N; creep forces mu*N: {:.1} N, {:.1} N",
         s.mu,
@@ -177,5 +181,36 @@ pub(super) fn print_statics(s: &StaticContactForces) {
     );
     if let Some(warning) = s.roll_warning() {
         say!("{warning}");
+    }
+    match contact_curvatures(scenario) {
+        Ok(curvatures) => {
+            let m = &scenario.material;
+            let e_star = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+            for (side, c) in Side::BOTH.into_iter().zip(curvatures) {
+                let geometry = format!(
+                    "rolling radius {:.4} m, wheel profile R {}, rail head R {:.1} mm",
+                    c.rolling_radius,
+                    if c.wheel_profile_curvature > 0.0 {
+                        format!("{:.1} mm (concave)", 1e3 / c.wheel_profile_curvature)
+                    } else {
+                        "flat".into()
+                    },
+                    1e3 / c.rail_head_curvature
+                );
+                match HertzPatch::new(s.normal[side.index()], e_star, &c) {
+                    Ok(p) => say!(
+                        "  Hertz patch {}: {:.2} x {:.2} mm semi-axes (along x across the rail), p0 {:.2} GPa, approach {:.1} um, dN/d(approach) {:.3e} N/m; {geometry}",
+                        side.name(),
+                        1e3 * p.rolling_semi_axis,
+                        1e3 * p.lateral_semi_axis,
+                        1e-9 * p.max_pressure,
+                        1e6 * p.approach,
+                        p.normal_stiffness
+                    ),
+                    Err(e) => say!("  {} contact: {e}; {geometry}", side.name()),
+                }
+            }
+        }
+        Err(e) => say!("  no contact geometry for the Hertz patch: {e}"),
     }
 }

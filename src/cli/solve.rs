@@ -65,7 +65,7 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let solved = AnalysisCache::new(1).solve(&scenario, band, shapes, &mut timings)?;
     let (analysis, solution) = (&*solved.analysis, &solved.solution);
     print_model(&analysis.model);
-    print_statics(&solution.statics);
+    print_statics(&solution.statics, &scenario);
     print_solution(analysis, solution, args.band.zeta);
 
     if let Some(path) = &args.json {

@@ -49,6 +49,14 @@ impl Side {
     pub fn index(self) -> usize {
         self as usize
     }
+
+    /// The side as a reader names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left (high rail)",
+            Side::Right => "right (low rail)",
+        }
+    }
 }
 
 /// The directions at one contact, in global axes.

@@ -5,6 +5,7 @@
 pub mod assembly;
 pub mod constraints;
 pub mod contact;
+pub mod contact_patch;
 pub mod elements;
 pub mod section;
 pub mod size;
@@ -20,6 +21,7 @@ use serde::Serialize;
 use crate::solver::model::assembly::{Assembler, DamperGroup, Dampers, GlobalMatrices, GroundSpring};
 use crate::solver::model::constraints::LinearConstraint;
 use crate::solver::model::contact::{contact_frame, ContactFrame, Side};
+use crate::solver::model::contact_patch::ContactCurvatures;
 use crate::solver::model::elements::beam::{timoshenko_element, BeamSection};
 use crate::solver::model::section::RailProfile;
 use crate::solver::model::statics::StaticProblem;
@@ -210,6 +212,35 @@ pub fn wheel_contact_points(scenario: &Scenario) -> Result<[DVec3; 2], ModelErro
     Ok([geometry.contact_point(Side::Left, angles[0])?, geometry.contact_point(Side::Right, angles[1])?])
 }
 
+/// Angle of each rail's contact normal from its profile's z′ towards +y′
+/// [left, right]: the contact angle less the cant (the profile is symmetric: a
+/// negative angle is the mirror point).
+fn rail_normal_angles(scenario: &Scenario) -> [f64; 2] {
+    let cant = RailFrame::cant_angle(scenario.track.rail_cant);
+    [cant - scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians() - cant]
+}
+
+/// The surfaces' curvatures at the two contacts [left, right], for the Hertz
+/// patch: the wheel's rolling radius and profile arc, the rail head's arc.
+pub fn contact_curvatures(scenario: &Scenario) -> Result<[ContactCurvatures; 2], ModelError> {
+    let geometry = wheelset_geometry(scenario)?;
+    let profile = RailProfile::chn60()?;
+    let rail = rail_normal_angles(scenario);
+    let deltas = [scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians()];
+    let mut out =
+        [ContactCurvatures { rolling_radius: 0.0, wheel_profile_curvature: 0.0, rail_head_curvature: 0.0 }; 2];
+    for side in Side::BOTH {
+        let i = side.index();
+        let wheel = geometry.contact_profile_point(deltas[i])?;
+        out[i] = ContactCurvatures {
+            rolling_radius: wheel.radius,
+            wheel_profile_curvature: wheel.profile_curvature,
+            rail_head_curvature: profile.head_curvature(rail[i].abs())?,
+        };
+    }
+    Ok(out)
+}
+
 /// The static step of a scenario, without meshing anything.
 pub fn static_problem(scenario: &Scenario) -> Result<StaticProblem, ModelError> {
     let frames = [contact_frame(scenario, Side::Left)?, contact_frame(scenario, Side::Right)?];
@@ -224,7 +255,6 @@ impl Model {
         let profile = RailProfile::chn60()?;
         let section = profile.properties()?;
         let frames = [contact_frame(scenario, Side::Left)?, contact_frame(scenario, Side::Right)?];
-        let angles = [scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians()];
         let geometry = wheelset_geometry(scenario)?;
         let wheel_points = wheel_contact_points(scenario)?;
         let controls = MeshControls {
@@ -243,17 +273,12 @@ impl Model {
         // coincides with the wheel's contact point (the wheelset's lateral
         // shift in the curve is in the contact positions).
         let layout = RailLayout::new(scenario);
-        let cant = RailFrame::cant_angle(scenario.track.rail_cant);
+        let rail_angles = rail_normal_angles(scenario);
         let mut rail_models = Vec::new();
         let mut contact_offsets = Vec::new();
         for side in Side::BOTH {
             let frame = RailFrame::canted(side, scenario.track.rail_cant);
-            // Angle of the contact normal from the profile's z′ towards +y′
-            // (the profile is symmetric: a negative angle is the mirror point).
-            let a = match side {
-                Side::Left => cant - angles[0],
-                Side::Right => angles[1] - cant,
-            };
+            let a = rail_angles[side.index()];
             let (p, _normal) = profile.head_contact_point(a.abs())?;
             let p = DVec2::new(a.signum() * p.x, p.y);
             let offset = frame.to_global(p - section.centroid);

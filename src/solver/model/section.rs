@@ -308,6 +308,31 @@ impl RailProfile {
         Ok((self.outline[head[upper - 1]].lerp(self.outline[head[upper]], t), normal))
     }
 
+    /// Curvature (1/m) of the head surface across the rail where its normal
+    /// makes `normal_angle` with +z (as in [`Self::head_contact_point`]): the
+    /// turn of the vertex normals per path length over a few head vertices
+    /// around that angle (exact for a sampled arc, up to the chord's
+    /// (Δθ)²/24 ≈ 3e-6 at 0.5°).
+    pub fn head_curvature(&self, normal_angle: f64) -> Result<f64, SectionError> {
+        let head = self.head_surface();
+        let angles: Vec<f64> = head.iter().map(|&k| normal_angle_of(self.vertex_normal(k))).collect();
+        let (min, max) = (angles[0], angles[angles.len() - 1]);
+        if !(normal_angle >= min && normal_angle <= max) {
+            return Err(SectionError::NormalAngleOutOfRange { angle: normal_angle, min, max });
+        }
+        // The turn of the vertex normals over the path length across ± SPAN
+        // head vertices about the nearest one: the outline's 0.1 µm rounding
+        // makes a single 0.5° step of the R13 arc 20 % uncertain, five either
+        // side under 3 %.
+        const SPAN: usize = 5;
+        let nearest = (0..angles.len())
+            .min_by(|&a, &b| (angles[a] - normal_angle).abs().total_cmp(&(angles[b] - normal_angle).abs()))
+            .unwrap_or(0);
+        let (from, to) = (nearest.saturating_sub(SPAN), (nearest + SPAN).min(angles.len() - 1));
+        let length: f64 = (from..to).map(|i| self.outline[head[i]].distance(self.outline[head[i + 1]])).sum();
+        Ok((angles[to] - angles[from]) / length)
+    }
+
     /// Height z of the bottom of the foot (the lowest outline point), m.
     pub fn foot_bottom(&self) -> f64 {
         self.outline.iter().map(|p| p.y).fold(f64::INFINITY, f64::min)
@@ -666,6 +691,20 @@ mod tests {
             if degrees >= 30.0 {
                 assert!(point.x > 0.026 && point.x < 0.0366 && point.y > 0.160, "{degrees}°: {point}");
             }
+        }
+    }
+
+    /// The head's radii where the asset's arcs are (2 %): the crown R300, the
+    /// R80, the R13 gauge corner where a flange-root contact sits. Near a
+    /// junction (R300 ends at 1.95°) the estimate blends the two arcs.
+    #[test]
+    fn head_curvature_is_the_arcs_of_the_profile() {
+        let profile = chn60();
+        let radius = |deg: f64| 1.0 / profile.head_curvature(f64::to_radians(deg)).unwrap();
+        for (deg, arc) in
+            [(0.0, 0.300), (0.5, 0.300), (5.0, 0.080), (10.0, 0.080), (20.0, 0.013), (35.0, 0.013), (50.0, 0.013)]
+        {
+            assert!((radius(deg) / arc - 1.0).abs() < 0.02, "{deg}°: {} mm, not {} mm", 1e3 * radius(deg), 1e3 * arc);
         }
     }
 

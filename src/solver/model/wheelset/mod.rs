@@ -142,6 +142,9 @@ pub struct WheelsetGeometry {
 pub struct ProfilePoint {
     pub s: f64,
     pub radius: f64,
+    /// Curvature of the profile across the wheel there, 1/m (the running
+    /// surface's arcs are concave: positive).
+    pub profile_curvature: f64,
 }
 
 impl WheelsetGeometry {
@@ -201,6 +204,11 @@ impl WheelsetGeometry {
     pub fn contact_point(&self, side: Side, delta: f64) -> Result<DVec3, WheelsetError> {
         let p = self.profile.point_with_slope(delta.tan())?;
         Ok(DVec3::new(0.0, self.lateral_position(side, p.s), -p.radius))
+    }
+
+    /// The profile point of a wheel's contact at contact angle `delta`.
+    pub fn contact_profile_point(&self, delta: f64) -> Result<ProfilePoint, WheelsetError> {
+        self.profile.point_with_slope(delta.tan())
     }
 
     /// Radius, m, of each axle part.

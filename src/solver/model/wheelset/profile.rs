@@ -288,7 +288,11 @@ impl WheelProfile {
                 let s = centre.x - radius * sin;
                 if s >= start.x - 1e-12 && s <= end.x + 1e-12 {
                     let s = s.clamp(start.x, end.x);
-                    return Ok(ProfilePoint { s, radius: self.taping_radius + seg.height(s) });
+                    return Ok(ProfilePoint {
+                        s,
+                        radius: self.taping_radius + seg.height(s),
+                        profile_curvature: 1.0 / radius,
+                    });
                 }
             }
         }
