@@ -39,12 +39,14 @@ fn private_runtime_dir() {
     if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
         return;
     }
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
     let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
     let dir = std::env::temp_dir().join(format!("railmodes-runtime-{user}"));
-    let private = {
-        use std::os::unix::fs::DirBuilderExt;
-        std::fs::DirBuilder::new().mode(0o700).create(&dir).is_ok() || dir.is_dir()
-    };
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    // Ours and closed to others (another user could have made it first):
+    // /proc/self belongs to this process's user.
+    let me = std::fs::metadata("/proc/self").map(|m| m.uid()).ok();
+    let private = std::fs::metadata(&dir).is_ok_and(|m| m.is_dir() && Some(m.uid()) == me && m.mode() & 0o077 == 0);
     if private {
         std::env::set_var("XDG_RUNTIME_DIR", &dir);
     }
