@@ -51,9 +51,15 @@ pub fn check_writable(path: &Path) -> Result<(), OutputError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
+    probe(dir, path)
+}
+
+/// Whether a file can be made in the existing directory `dir` (a probe
+/// created and removed); an error is reported against `target`.
+fn probe(dir: &Path, target: &Path) -> Result<(), OutputError> {
     let probe = dir.join(format!(".railmodes-probe{}", std::process::id()));
-    File::create(&probe).map_err(|e| OutputError::new(path, e))?;
-    std::fs::remove_file(&probe).map_err(|e| OutputError::new(path, e))
+    File::create(&probe).map_err(|e| OutputError::new(target, e))?;
+    std::fs::remove_file(&probe).map_err(|e| OutputError::new(target, e))
 }
 
 /// Fails early when the output directory `dir` could not be made or written:
@@ -73,9 +79,7 @@ pub fn check_dir_creatable(dir: &Path) -> Result<(), OutputError> {
     if !existing.is_dir() {
         return Err(OutputError::new(dir, format!("{} is not a directory", existing.display())));
     }
-    let probe = existing.join(format!(".railmodes-probe{}", std::process::id()));
-    File::create(&probe).map_err(|e| OutputError::new(dir, e))?;
-    std::fs::remove_file(&probe).map_err(|e| OutputError::new(dir, e))
+    probe(existing, dir)
 }
 
 /// Creates a directory (and its parents) for output, with a clear error.

@@ -184,8 +184,7 @@ pub(super) fn print_statics(s: &StaticContactForces, scenario: &Scenario) {
     }
     match contact_curvatures(scenario) {
         Ok(curvatures) => {
-            let m = &scenario.material;
-            let e_star = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+            let e_star = scenario.material.contact_modulus();
             for (side, c) in Side::BOTH.into_iter().zip(curvatures) {
                 let geometry = format!(
                     "rolling radius {:.4} m, wheel profile R {}, rail head R {:.1} mm",

@@ -195,6 +195,24 @@ fn leaf_mut<'a>(table: &'a mut toml::Table, key: &str) -> Option<&'a mut toml::V
     }
 }
 
+/// The table at dotted path `path` ("" is the root).
+fn table_mut<'a>(table: &'a mut toml::Table, path: &str) -> &'a mut toml::Table {
+    if path.is_empty() {
+        table
+    } else {
+        leaf_mut(table, path).unwrap().as_table_mut().unwrap()
+    }
+}
+
+/// `command --scenario` the curved scenario, on the coarse model.
+fn coarse_command(command: &str) -> Vec<String> {
+    let mut args: Vec<String> = vec![command.into(), "--scenario".into(), CURVED.into()];
+    for (key, value) in COARSE {
+        args.extend(["--set".into(), format!("{key}={value}")]);
+    }
+    args
+}
+
 /// Every leaf's dotted key.
 fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<String>) {
     for (k, v) in table {
@@ -265,23 +283,12 @@ fn mutated_scenario_files_fail_in_one_line_naming_the_key() {
                 names.push(format!("`{key}`"));
             }
             Edit::Remove(key) => {
-                let (parent, last) = key.rsplit_once('.').map_or(("", key.as_str()), |(p, l)| (p, l));
-                let holder = if parent.is_empty() {
-                    &mut table
-                } else {
-                    leaf_mut(&mut table, parent).unwrap().as_table_mut().unwrap()
-                };
-                holder.remove(last);
+                let last = key.rsplit('.').next().unwrap();
+                table_mut(&mut table, &table_of(key)).remove(last);
                 names.push(format!("`{last}`"));
             }
             Edit::Unknown(key) => {
-                let parent = table_of(key);
-                let holder = if parent.is_empty() {
-                    &mut table
-                } else {
-                    leaf_mut(&mut table, &parent).unwrap().as_table_mut().unwrap()
-                };
-                holder.insert("fuzz_extra".into(), toml::Value::Integer(1));
+                table_mut(&mut table, &table_of(key)).insert("fuzz_extra".into(), toml::Value::Integer(1));
                 names.push("fuzz_extra".into());
             }
             Edit::DuplicateTable(key) => {
@@ -310,7 +317,6 @@ fn mutated_scenario_files_fail_in_one_line_naming_the_key() {
         let verdict = check(&args, &out, &names);
         std::fs::remove_dir_all(&dir).unwrap();
         let _ = std::fs::remove_file(&path);
-        let _ = std::fs::remove_file(dir.with_extension("stderr"));
         verdict
     });
 }
@@ -496,10 +502,7 @@ fn mutated_arguments_fail_in_one_line_naming_the_argument() {
         let place = |s: &str| s.replace("{dir}", out.to_str().unwrap());
         let command = &COMMANDS[c];
         let flag = command.flags[f].0;
-        let mut args: Vec<String> = vec![command.base[0].to_string(), "--scenario".into(), CURVED.into()];
-        for (key, value) in COARSE {
-            args.extend(["--set".into(), format!("{key}={value}")]);
-        }
+        let mut args = coarse_command(command.base[0]);
         // The base's flags, the mutated one replaced (or added: `--set` repeats).
         let mut base = command.base[1..].iter();
         while let Some(arg) = base.next() {
@@ -526,12 +529,8 @@ fn mutated_arguments_fail_in_one_line_naming_the_argument() {
 fn corrupt_solution_json_fails_in_one_line_naming_the_file() {
     let dir = case_dir("json", 0);
     let good = dir.join("solution.json");
-    let mut args: Vec<String> =
-        vec!["solve".into(), "--scenario".into(), CURVED.into(), "--band".into(), "20:400".into()];
-    for (key, value) in COARSE {
-        args.extend(["--set".into(), format!("{key}={value}")]);
-    }
-    args.extend(["--json".into(), good.to_str().unwrap().into()]);
+    let mut args = coarse_command("solve");
+    args.extend(["--band".into(), "20:400".into(), "--json".into(), good.to_str().unwrap().into()]);
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     let solved = railmodes(&refs);
     assert!(solved.status.success(), "{}", String::from_utf8_lossy(&solved.stderr));

@@ -227,18 +227,15 @@ pub fn contact_curvatures(scenario: &Scenario) -> Result<[ContactCurvatures; 2],
     let profile = RailProfile::chn60()?;
     let rail = rail_normal_angles(scenario);
     let deltas = [scenario.contact.left_deg.to_radians(), scenario.contact.right_deg.to_radians()];
-    let mut out =
-        [ContactCurvatures { rolling_radius: 0.0, wheel_profile_curvature: 0.0, rail_head_curvature: 0.0 }; 2];
-    for side in Side::BOTH {
-        let i = side.index();
-        let wheel = geometry.contact_profile_point(deltas[i])?;
-        out[i] = ContactCurvatures {
+    let [left, right] = Side::BOTH.map(|side| -> Result<ContactCurvatures, ModelError> {
+        let wheel = geometry.contact_profile_point(deltas[side.index()])?;
+        Ok(ContactCurvatures {
             rolling_radius: wheel.radius,
             wheel_profile_curvature: wheel.profile_curvature,
-            rail_head_curvature: profile.head_curvature(rail[i].abs())?,
-        };
-    }
-    Ok(out)
+            rail_head_curvature: profile.head_curvature(rail[side.index()].abs())?,
+        })
+    });
+    Ok([left?, right?])
 }
 
 /// The static step of a scenario, without meshing anything.

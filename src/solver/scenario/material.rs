@@ -20,6 +20,12 @@ impl Material {
         self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
     }
 
+    /// Hertz's contact modulus E* = E / (2 (1 − ν²)) of two bodies of this
+    /// material (wheel and rail).
+    pub fn contact_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 - self.poisson_ratio * self.poisson_ratio))
+    }
+
     /// Lamé's first parameter λ = E ν / ((1 + ν)(1 − 2ν)).
     pub fn lame_lambda(&self) -> f64 {
         let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
