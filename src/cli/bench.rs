@@ -16,6 +16,7 @@ use crate::solver::analysis::stability::{EigenMethod, SolveParameters, Stability
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, AnalysisError};
 use crate::solver::model::assembly::Dampers;
+use crate::solver::numerics::qep::diagonal::BASE_RESIDUAL;
 use crate::solver::numerics::qep::quadratic_eigenvalues;
 
 #[derive(Args, Debug)]
@@ -112,6 +113,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         time(&mut paths[4], || dense_values(stability, &d)).map_err(AnalysisError::from)?;
         time(&mut paths[5], || stability.band_eigenvalues(&changed, band).map(|b| Some(b.method)))
             .map_err(AnalysisError::from)?;
+    }
+    if let Some(pencil) = stability.kept_damped_pencil(&damped) {
+        let (repaired, seconds) = pencil.repaired_vectors();
+        say!(
+            "damped base: {repaired} of its {} QR vectors recomputed by inverse iteration ({:.2} s of its build; residual above {:e})\n",
+            pencil.base_size(),
+            seconds.as_secs_f64(),
+            BASE_RESIDUAL
+        );
     }
     say!("{:<46} {:>10} {:>21}  method", "path", "median [s]", "min–max [s]");
     for p in &paths {

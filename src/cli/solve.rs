@@ -98,12 +98,16 @@ fn print_solution(analysis: &Analysis, solution: &ComplexSolution, zeta: f64) {
     let p = &solution.parameters;
     let unstable = solution.eigenvalues.iter().filter(|e| e.damping_ratio < zeta).count();
     say!(
-        "\ncomplex eigenvalues, mu = {:.4}, slope d(mu)/dV = {:.4} s/m, projected on {} normal modes (cutoff {} Hz), by {}: {} in {}-{} Hz, {unstable} unstable (zeta < {zeta})",
+        "\ncomplex eigenvalues, mu = {:.4}, slope d(mu)/dV = {:.4} s/m, projected on {} normal modes (cutoff {} Hz), by {}{}: {} in {}-{} Hz, {unstable} unstable (zeta < {zeta})",
         p.mu,
         p.slope,
         solution.projected_on,
         analysis.model.scenario.analysis.cutoff_hz,
         solution.method,
+        match solution.inverse_iterations {
+            0 => String::new(),
+            n => format!(" ({n} of its vectors by inverse iteration)"),
+        },
         solution.eigenvalues.len(),
         solution.band.low(),
         solution.band.high(),

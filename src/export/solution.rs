@@ -33,6 +33,7 @@ struct SolutionFile<'a> {
     outside: &'a OutsideBand,
     projected_on: usize,
     method: EigenMethod,
+    inverse_iterations: usize,
     eigenvalues: Vec<EigenvalueRow<'a>>,
     modes: Vec<ModeFile<'a>>,
     geometry: Geometry<'a>,
@@ -140,6 +141,7 @@ pub fn solution_json(
         outside: &solution.outside,
         projected_on: solution.projected_on,
         method: solution.method,
+        inverse_iterations: solution.inverse_iterations,
         eigenvalues: solution
             .eigenvalues
             .iter()

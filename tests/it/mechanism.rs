@@ -126,14 +126,13 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 
 /// The same with the nominal sleeper and suspension dampers: the damped
 /// secular equation (the change from the damped base, diagonalised once)
-/// against the dense QR of the same damped pencil, at μ 0.21, 0.4 and 0.8 and
-/// with the friction–velocity law on: the eigenvalues one for one within
-/// 1e-9 (with the law on, the dense QR: see `Stability::damped_change`).
-/// The eigenpairs of a solve pass the backward-error check (1e-10 on
-/// the fast path) whichever path gave them: on this model the damped base's
-/// vectors miss it (worst 3e-8 to 1e-7, measured: the dense solver's vectors
-/// of clustered damped pairs carry residuals up to 4e-8) and the solve falls
-/// back to the dense QR, which the test accepts and the solution reports.
+/// against the dense QR of the same damped pencil (a second solver on the
+/// same matrices), at μ 0.21, 0.4 and 0.8 and with the friction–velocity law
+/// on: the eigenvalues one for one within 1e-9, and the eigenpairs from the
+/// fast path itself (no dense fallback) with backward errors within 1e-10 on
+/// the dense pencil. Its vectors of the rails' near-double pairs miss that
+/// check (the dense QR's vectors there carry residuals up to 4e-8) and are
+/// recomputed by inverse iteration: 17 of 589 at μ 0.4, measured.
 #[test]
 fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
     let analysis = curved();
@@ -145,11 +144,10 @@ fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
         SolveParameters::from_scenario(&s)
     };
     let cases = [0.21, 0.4, 0.8].map(|mu| SolveParameters { mu, ..base });
-    let pairs = [EigenMethod::DampedSecularEquation, EigenMethod::DenseQrFallback];
-    secular_equals_dense(analysis, &cases, EigenMethod::DampedSecularEquation, &pairs);
-    // With the friction–velocity law the damped path is off (see
-    // `Stability::damped_change`): the dense QR.
-    secular_equals_dense(analysis, &[sloped], EigenMethod::DenseQrFallback, &[EigenMethod::DenseQrFallback]);
+    assert!(sloped.slope < 0.0, "{sloped:?}");
+    let fast = [EigenMethod::DampedSecularEquation];
+    secular_equals_dense(analysis, &cases, EigenMethod::DampedSecularEquation, &fast);
+    secular_equals_dense(analysis, &[sloped], EigenMethod::DampedSecularEquation, &fast);
 }
 
 /// The band's eigenvalues (found by `values`) one for one against the dense
@@ -176,6 +174,12 @@ fn secular_equals_dense(analysis: &Analysis, cases: &[SolveParameters], values: 
         }
         let solution = analysis.solve(&params, band, Shapes::None).unwrap();
         assert!(pairs.contains(&solution.method), "μ = {mu}: {:?}", solution.method);
+        println!(
+            "μ = {mu}, slope {}: {} pairs, {} vectors by inverse iteration",
+            params.slope,
+            solution.eigenvalues.len(),
+            solution.inverse_iterations
+        );
         let k = pencil.mass.nrows();
         let (norm_m, norm_c, norm_k) = (pencil.mass.norm_l2(), pencil.damping.norm_l2(), pencil.stiffness.norm_l2());
         for (e, eta) in solution.eigenvalues.iter().zip(&solution.modal).step_by(7) {

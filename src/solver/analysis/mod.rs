@@ -76,6 +76,9 @@ pub struct ComplexSolution {
     pub projected_on: usize,
     /// How the eigenvalues were found.
     pub method: EigenMethod,
+    /// How many eigenvectors the damped secular path recomputed by inverse
+    /// iteration (its own missed the backward-error check).
+    pub inverse_iterations: usize,
 }
 
 /// Everything of a scenario that friction and damping do not change.
@@ -120,8 +123,8 @@ impl Analysis {
         shapes: Shapes,
         timings: &mut Timings,
     ) -> Result<ComplexSolution, AnalysisError> {
-        let stage = match self.stability.is_damped(parameters) {
-            true => "complex eigenpairs (dense step: dampers)",
+        let stage = match self.stability.needs_dense_step(parameters) {
+            true => "complex eigenpairs (dense step: new dampers)",
             false => "complex eigenpairs",
         };
         let found = timings.time(stage, || self.stability.eigenpairs(parameters, band))?;
@@ -148,6 +151,7 @@ impl Analysis {
             modes,
             projected_on: self.stability.basis_size(),
             method: found.method,
+            inverse_iterations: found.inverse_iterations,
         })
     }
 }

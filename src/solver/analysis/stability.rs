@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::solver::numerics::qep::diagonal::BASE_CONDITION;
 use crate::solver::numerics::qep::{
-    quadratic_eigenpairs, quadratic_eigenvalues, DampedPencil, QepError, QuadraticPencil,
+    quadratic_eigenpairs, quadratic_eigenvalues, quadratic_eigenvector, DampedPencil, QepError, QuadraticPencil,
 };
 use crate::solver::scenario::{Projection, Scenario};
 
@@ -186,6 +186,9 @@ pub struct Eigenpairs {
     pub outside: OutsideBand,
     pub statics: StaticContactForces,
     pub method: EigenMethod,
+    /// Of the damped secular path's vectors, how many missed the check and
+    /// were recomputed by inverse iteration (0 on the other paths).
+    pub inverse_iterations: usize,
 }
 
 /// The eigenvalues of one solve in a band, most unstable first, with what
@@ -303,14 +306,12 @@ impl Stability {
     }
 
     /// The damped pencil and the friction's gains and slope terms, or None
-    /// where the damped secular path is not taken: a base that cannot be used,
-    /// or the friction–velocity law on. With the law on, the damped secular
-    /// roots of the curved damped model miss the dense pencil (σ_min(Q(λ))
-    /// 0.02–7 at them against 2e-8–1e-5 at the dense QR's, in-band roots off
-    /// by 3e-6 to 7e-4 1/s, measured) although the same change agrees with
-    /// the dense QR to 2e-11 on random pencils with a rigid mode and a slope
-    /// 1e4 times larger (the unit tests): the cause is not found yet, so the
-    /// dense QR solves it.
+    /// where its base cannot be used. The friction–velocity slope takes this
+    /// path too: its roots once missed the dense pencil here (in-band roots
+    /// off by up to 7e-4 1/s) while random pencils agreed, and the cause was
+    /// the base's double eigenvalues, whose vectors were not biorthogonal
+    /// (`diagonal::biorthogonalise`); the slope's F S Fᵀ acts on the
+    /// wheel's nodal-diameter pairs that friction alone barely moves.
     #[allow(clippy::type_complexity)]
     fn damped_change(
         &self,
@@ -318,9 +319,6 @@ impl Stability {
         coupling: &Coupling,
     ) -> Result<Option<(Arc<DampedPencil>, Vec<f64>, Vec<f64>)>, ComplexError> {
         let (gain, slope) = self.modal.friction_terms(coupling)?;
-        if slope.iter().any(|&s| s != 0.0) {
-            return Ok(None);
-        }
         Ok(self.damped_pencil(params, coupling)?.map(|p| (p, gain, slope)))
     }
 
@@ -349,6 +347,13 @@ impl Stability {
         }
         kept.push((params.damping, pencil.clone()));
         Ok(pencil)
+    }
+
+    /// The kept damped base of these damper coefficients, if one is kept and
+    /// usable (for reports: `bench` prints its repaired vectors).
+    pub fn kept_damped_pencil(&self, params: &SolveParameters) -> Option<Arc<DampedPencil>> {
+        let kept = self.damped.lock().unwrap_or_else(|p| p.into_inner());
+        kept.iter().find(|(d, _)| *d == params.damping).and_then(|(_, p)| p.clone())
     }
 
     /// The eigenvalues of `lambdas` with Im λ > 0 and f in `band`, most
@@ -383,25 +388,42 @@ impl Stability {
         outside
     }
 
-    /// Whether these parameters put dampers in the pencil: its eigenpairs
-    /// then come from the dense QR on the shipped models (the damped secular
-    /// path's vectors miss their check there), which the stage name of a
+    /// Whether a solve at these parameters starts with a dense step: dampers
+    /// whose base is not kept yet (its diagonalisation is one dense QR with
+    /// vectors, the O(k³) part of a damper change), which the stage name of a
     /// solve says while it runs.
-    pub fn is_damped(&self, params: &SolveParameters) -> bool {
+    pub fn needs_dense_step(&self, params: &SolveParameters) -> bool {
         self.modal.has_dampers(&params.damping.coefficients())
+            && !self.damped.lock().unwrap_or_else(|p| p.into_inner()).iter().any(|(d, _)| *d == params.damping)
     }
 
     /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),
     /// most unstable first, and how they were found. Undamped pencils take
-    /// the secular equation (`secular`), O(k²); the dense QR of the
-    /// linearisation, O(k³), is the fallback and the path for damped ones.
+    /// the secular equation (`secular`), O(k²), damped ones the secular
+    /// equation on their damped base (`diagonal`), whose vectors that miss
+    /// the check are recomputed by inverse iteration on the projected pencil
+    /// (one LU each; counted); the dense QR of the linearisation, O(k³), is
+    /// the fallback.
     pub fn eigenpairs(&self, params: &SolveParameters, band: Band) -> Result<Eigenpairs, ComplexError> {
         let (coupling, statics) = params.coupling(&self.statics)?;
         let wanted = |l: c64| within(&self.describe(l), band);
+        let mut inverse_iterations = 0;
         let (fast, method) = match self.modal.low_rank(&coupling)? {
             Some(pencil) => (pencil.eigenpairs(wanted), EigenMethod::SecularEquation),
             None => {
-                let found = self.damped_change(params, &coupling)?.and_then(|(p, g, s)| p.eigenpairs(&g, &s, wanted));
+                // The dense pencil, formed only if a vector needs repair.
+                let dense = std::sync::OnceLock::new();
+                let repair = |l: c64| {
+                    let pencil = dense.get_or_init(|| self.modal.pencil(&coupling).ok()).as_ref()?;
+                    quadratic_eigenvector(pencil, l).ok()
+                };
+                let found = self
+                    .damped_change(params, &coupling)?
+                    .and_then(|(p, g, s)| p.eigenpairs(&g, &s, wanted, repair))
+                    .map(|(spectrum, repaired)| {
+                        inverse_iterations = repaired;
+                        spectrum
+                    });
                 (found, EigenMethod::DampedSecularEquation)
             }
         };
@@ -411,7 +433,7 @@ impl Stability {
         };
         let mut pairs: Vec<_> = spectrum.pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
         pairs.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
-        Ok(Eigenpairs { pairs, outside: self.outside(&spectrum.values, band), statics, method })
+        Ok(Eigenpairs { pairs, outside: self.outside(&spectrum.values, band), statics, method, inverse_iterations })
     }
 
     /// Share of each modal vector's kinetic energy in [high rail, low rail,

@@ -29,6 +29,20 @@
 //! eigenvector of a root is η = Σ_j x_j (b̃_j c) / (λ − λ_j) with E(λ) c = 0.
 //! The roots are checked against the traces of Λ + b̃ d̃ᵀ and every pair by its
 //! backward error on the pencil itself; a failed check returns `None`.
+//!
+//! ## What the base's QR leaves to fix
+//! Everything above assumes Z exact. faer's balanced QR gives the base's
+//! eigenvalues to round-off, but on the curved damped model (k = 1036) two
+//! kinds of its vectors are not good enough, and each is mended once per base:
+//! - the vectors of a double or near-double eigenvalue (the wheel's
+//!   nodal-diameter pairs, the rails' twins) are not biorthogonal
+//!   (ℓ_a z_b ≠ 0, up to 1.7), so b̃ d̃ᵀ is wrong there: 271 of the 589 band
+//!   vectors missed the pair check (up to 2e-7) and, with the
+//!   friction–velocity slope, roots missed the dense QR's by up to 7e-4 1/s.
+//!   [`biorthogonalise`] fixes the form within each cluster.
+//! - 76 of the 2072 vectors (the rails' near-double pairs) have residuals
+//!   above [`BASE_RESIDUAL`], up to 4e-8; [`repair_vectors`] recomputes them
+//!   by inverse iteration (1.7 s for the 38 LUs, release, 2 cores).
 
 use faer::linalg::solvers::Solve;
 use faer::{c64, Col, Mat};
@@ -69,6 +83,8 @@ struct DiagonalBase {
     norm: Vec<c64>,
     /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|.
     condition: f64,
+    /// How many of the QR's vectors [`repair_vectors`] recomputed, in what time.
+    repaired: (usize, std::time::Duration),
 }
 
 /// A damped pencil as its diagonalised base and the friction's factors (see
@@ -140,7 +156,12 @@ impl DiagonalBase {
             }
         }
         let complex_damping = Mat::from_fn(k, k, |i, j| c64::new(damping[(i, j)], 0.0));
-        let damped_x = &complex_damping * &x;
+        let mut damped_x = &complex_damping * &x;
+        let clock = std::time::Instant::now();
+        let repaired = (repair_vectors(omega2, &complex_damping, &lambda, &mut x, &mut damped_x)?, clock.elapsed());
+        for cluster in clusters(&lambda, CLUSTER * largest.sqrt()) {
+            biorthogonalise(&cluster, &lambda, &mut x, &mut damped_x)?;
+        }
         let mut norm = Vec::with_capacity(2 * k);
         let mut condition = 0.0f64;
         for j in 0..2 * k {
@@ -156,12 +177,186 @@ impl DiagonalBase {
             condition = condition.max((left * right).sqrt() / n.norm());
             norm.push(n);
         }
-        Ok(DiagonalBase { omega2: omega2.to_vec(), damping: damping.clone(), lambda, x, damped_x, norm, condition })
+        Ok(DiagonalBase {
+            omega2: omega2.to_vec(),
+            damping: damping.clone(),
+            lambda,
+            x,
+            damped_x,
+            norm,
+            condition,
+            repaired,
+        })
     }
 
     fn size(&self) -> usize {
         self.omega2.len()
     }
+}
+
+/// A base vector whose residual ‖Q₀(λ_j) x_j‖ / (|λ_j|² + |λ_j| ‖C₀‖ + ω²_max)
+/// is above this is recomputed by [`repair_vectors`]: a change's vectors
+/// are sums of the base's and must reach the pair check's 1e-10.
+pub const BASE_RESIDUAL: f64 = 1e-10;
+
+/// Recomputes the base vectors that the balanced QR left with residuals
+/// above [`BASE_RESIDUAL`] (on the curved damped model the rails'
+/// near-double pairs, up to 4e-8: the QR's λ are right, Rayleigh quotients
+/// do not move them, its vectors are not) by inverse iteration on
+/// Q₀(λ_j) = λ_j² I + λ_j C₀ + Ω² (one complex LU each, from x_j, two
+/// steps); the vector of λ̄_j is the conjugate. Returns how many were
+/// recomputed (a conjugate pair counts twice).
+fn repair_vectors(
+    omega2: &[f64],
+    damping: &Mat<c64>,
+    lambda: &[c64],
+    x: &mut Mat<c64>,
+    damped_x: &mut Mat<c64>,
+) -> Result<usize, QepError> {
+    let (k, n) = (x.nrows(), x.ncols());
+    let largest = omega2.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+    let damping_norm = damping.norm_l2();
+    let residual = |j: usize, x: &Mat<c64>, damped_x: &Mat<c64>| {
+        let l = lambda[j];
+        let r = (0..k).map(|i| ((l * l + omega2[i]) * x[(i, j)] + l * damped_x[(i, j)]).norm_sqr()).sum::<f64>().sqrt();
+        r / ((l.norm_sqr() + l.norm() * damping_norm + largest) * x.col(j).norm_l2())
+    };
+    // One of each conjugate pair (Im λ ≥ 0); its partner is conjugated below.
+    let partner = |j: usize| (0..n).find(|&o| o != j && lambda[o] == lambda[j].conj());
+    let chosen: Vec<usize> = (0..n)
+        .filter(|&j| !(residual(j, x, damped_x) <= BASE_RESIDUAL))
+        .filter(|&j| lambda[j].im >= 0.0 || partner(j).is_none())
+        .collect();
+    let vectors: Vec<Result<Col<c64>, QepError>> = chosen
+        .par_iter()
+        .map(|&j| {
+            let l = lambda[j];
+            let pencil = Mat::from_fn(k, k, |a, b| {
+                l * damping[(a, b)] + if a == b { l * l + omega2[a] } else { c64::new(0.0, 0.0) }
+            });
+            let lu = pencil.partial_piv_lu();
+            let mut v = x.col(j).to_owned();
+            for _ in 0..2 {
+                v = lu.solve(&v);
+                let norm = v.norm_l2();
+                if !(norm.is_finite() && norm > 0.0) {
+                    return Err(QepError::NotConverged(format!("base vector at λ = {l}: inverse iteration failed")));
+                }
+                v *= faer::Scale(c64::new(1.0 / norm, 0.0));
+            }
+            Ok(v)
+        })
+        .collect();
+    let mut repaired = 0;
+    for (&j, v) in chosen.iter().zip(vectors) {
+        let v = v?;
+        let cv = damping * &v;
+        let partner = if lambda[j].im > 0.0 { partner(j) } else { None };
+        for i in 0..k {
+            x[(i, j)] = v[i];
+            damped_x[(i, j)] = cv[i];
+            if let Some(o) = partner {
+                x[(i, o)] = v[i].conj();
+                damped_x[(i, o)] = cv[i].conj();
+            }
+        }
+        repaired += 1 + usize::from(partner.is_some());
+    }
+    Ok(repaired)
+}
+
+/// Base eigenvalues closer than this (relative to ω_max) form one cluster
+/// for [`biorthogonalise`]: the wheel's axisymmetry gives exact double
+/// eigenvalues (its nodal-diameter pairs, 1e-15 apart on the curved model)
+/// and the two rails near-double ones (1e-13 to 1e-9).
+const CLUSTER: f64 = 1e-7;
+
+/// The base eigenvalues as groups of indices whose λ lie within `tolerance`
+/// of another in the group (chains included); singletons are left out.
+fn clusters(lambda: &[c64], tolerance: f64) -> Vec<Vec<usize>> {
+    let n = lambda.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| lambda[a].im.total_cmp(&lambda[b].im));
+    // Union–find over the pairs within the tolerance (a window in Im λ).
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for (p, &a) in order.iter().enumerate() {
+        for &b in order[p + 1..].iter().take_while(|&&b| lambda[b].im - lambda[a].im <= tolerance) {
+            if (lambda[a] - lambda[b]).norm() <= tolerance {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        groups.entry(r).or_default().push(i);
+    }
+    groups.into_values().filter(|g| g.len() > 1).collect()
+}
+
+/// Makes one cluster of the base biorthogonal in the bilinear form
+/// ℓ_a z_b = x_aᵀ (C₀ + (λ_a + λ_b) I) x_b that the change assumes is 0 for
+/// a ≠ b: the QR's vectors of a double eigenvalue (the wheel's
+/// nodal-diameter pairs) are any two of its plane, and those of a
+/// near-double one (the rails' twins) nearly so, with defects up to 1.7 on
+/// the curved model. Gram–Schmidt in that form (a complex symmetric LDLᵀ
+/// of the cluster's G_ab = ℓ_a z_b) mixes vectors whose λ differ by at most
+/// [`CLUSTER`], adding residuals of about the defect times that gap
+/// (5e-13 measured); the λ stay the QR's. A Rayleigh–Ritz θ instead moved
+/// a rail twin at 752.98 Hz by 1e-9 relative: the QR's λ are backward
+/// stable, its vectors of the twins are not (residuals up to 4e-8).
+fn biorthogonalise(
+    cluster: &[usize],
+    lambda: &[c64],
+    x: &mut Mat<c64>,
+    damped_x: &mut Mat<c64>,
+) -> Result<(), QepError> {
+    let (k, p) = (x.nrows(), cluster.len());
+    let xs = Mat::from_fn(k, p, |i, a| x[(i, cluster[a])]);
+    let cxs = Mat::from_fn(k, p, |i, a| damped_x[(i, cluster[a])]);
+    let (xtx, xtcx) = (xs.transpose() * &xs, xs.transpose() * &cxs);
+    let l: Vec<c64> = cluster.iter().map(|&j| lambda[j]).collect();
+    let g = Mat::from_fn(p, p, |a, b| 0.5 * (xtcx[(a, b)] + xtcx[(b, a)]) + (l[a] + l[b]) * xtx[(a, b)]);
+    // Modified Gram–Schmidt on the coefficients W (X_C W), in the form wᵀ G v.
+    let mut w = Mat::<c64>::identity(p, p);
+    for a in 0..p {
+        for b in 0..a {
+            let (gw_a, gw_b) = (&g * w.col(a), &g * w.col(b));
+            let along: c64 = (0..p).map(|i| w[(i, b)] * gw_a[i]).sum();
+            let own: c64 = (0..p).map(|i| w[(i, b)] * gw_b[i]).sum();
+            if !(own.norm() > 0.0) {
+                return Err(QepError::NotConverged(
+                    "a base cluster has a vector of zero norm in the bilinear form".into(),
+                ));
+            }
+            let coefficient = along / own;
+            for i in 0..p {
+                let wb = w[(i, b)];
+                w[(i, a)] -= coefficient * wb;
+            }
+        }
+    }
+    let (refined, refined_damped) = (&xs * &w, &cxs * &w);
+    for a in 0..p {
+        let norm = refined.col(a).norm_l2();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(QepError::NotConverged("a base cluster's vector vanished".into()));
+        }
+        let j = cluster[a];
+        for i in 0..k {
+            x[(i, j)] = refined[(i, a)] / norm;
+            damped_x[(i, j)] = refined_damped[(i, a)] / norm;
+        }
+    }
+    Ok(())
 }
 
 impl DampedPencil {
@@ -238,6 +433,17 @@ impl DampedPencil {
         })
     }
 
+    /// How many of the base's 2k QR vectors were recomputed by inverse
+    /// iteration (their residuals missed [`BASE_RESIDUAL`]), and the time it took.
+    pub fn repaired_vectors(&self) -> (usize, std::time::Duration) {
+        self.base.repaired
+    }
+
+    /// The base's size 2k.
+    pub fn base_size(&self) -> usize {
+        self.base.lambda.len()
+    }
+
     /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|: how well the base resolves a change; above
     /// [`BASE_CONDITION`] the solves return None.
     pub fn condition(&self) -> f64 {
@@ -251,16 +457,32 @@ impl DampedPencil {
     }
 
     /// All eigenvalues, and those `wanted` selects with their eigenvectors η
-    /// (unit 2-norm) checked by their backward error on the pencil; None if a
-    /// check failed.
-    pub fn eigenpairs(&self, gain: &[f64], slope: &[f64], wanted: impl Fn(c64) -> bool) -> Option<Spectrum> {
+    /// (unit 2-norm) checked by their backward error on the pencil, with how
+    /// many vectors `repair` gave: a vector that misses the check is
+    /// replaced by `repair(λ)` (the caller's inverse iteration on the dense
+    /// pencil) and checked again. None if a check still fails or a repair
+    /// gives none.
+    pub fn eigenpairs(
+        &self,
+        gain: &[f64],
+        slope: &[f64],
+        wanted: impl Fn(c64) -> bool,
+        repair: impl Fn(c64) -> Option<Col<c64>> + Sync,
+    ) -> Option<(Spectrum, usize)> {
         let change = self.change(gain, slope)?;
         let values = change.roots()?;
         let chosen: Vec<c64> = values.iter().copied().filter(|&l| wanted(l)).collect();
         let vectors = change.eigenvectors(&chosen)?;
-        let pairs: Vec<(c64, Col<c64>)> = chosen.into_iter().zip(vectors).collect();
+        let mut pairs: Vec<(c64, Col<c64>)> = chosen.into_iter().zip(vectors).collect();
         let errors = change.backward_errors(&pairs);
-        errors.iter().all(|&e| e <= PAIR_TOLERANCE).then_some(Spectrum { values, pairs })
+        let failed: Vec<usize> = (0..pairs.len()).filter(|&i| !(errors[i] <= PAIR_TOLERANCE)).collect();
+        let repaired: Vec<Option<Col<c64>>> = failed.par_iter().map(|&i| repair(pairs[i].0)).collect();
+        for (&i, vector) in failed.iter().zip(repaired) {
+            pairs[i].1 = vector?;
+        }
+        let again: Vec<(c64, Col<c64>)> = failed.iter().map(|&i| pairs[i].clone()).collect();
+        let errors = change.backward_errors(&again);
+        errors.iter().all(|&e| e <= PAIR_TOLERANCE).then_some((Spectrum { values, pairs }, failed.len()))
     }
 
     fn change(&self, gain: &[f64], slope: &[f64]) -> Option<Change<'_>> {
@@ -600,30 +822,94 @@ mod tests {
             ([0.4, 0.3], [-3.0, 5.0]),
             ([0.9, 0.7], [-3.0, 0.0]),
         ] {
-            let dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &slope)).unwrap();
-            let roots = p.eigenvalues(&gain, &slope).expect("converged and checked");
-            assert_eq!(roots.len(), dense.len());
-            let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-            let mut unmatched = dense.clone();
-            for r in &roots {
-                let (i, d) = unmatched
-                    .iter()
-                    .enumerate()
-                    .map(|(i, l)| (i, (l - r).norm()))
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .unwrap();
-                assert!(d <= 1e-9 * scale, "gain {gain:?}, slope {slope:?}: root {r} is {d:e} from the dense ones");
-                unmatched.swap_remove(i);
-            }
-            let flutter = roots.iter().filter(|l| l.re > 1e-9 * scale).count();
-            println!("gain {gain:?}, slope {slope:?}: {} roots, {flutter} growing", roots.len());
-            let spectrum = p.eigenpairs(&gain, &slope, |l| l.im > 0.0).expect("pairs pass their check");
-            let check = dense_pencil(&f, &gain, &slope);
-            let errors = crate::solver::numerics::qep::dense::residuals(&check, &spectrum.pairs);
-            assert!(errors.iter().all(|&e| e <= 1e-10), "{:e}", errors.iter().fold(0.0f64, |a, &b| a.max(b)));
-            let dense_pairs = quadratic_eigenpairs(&check, |l| l.im > 0.0).unwrap();
-            assert_eq!(spectrum.pairs.len(), dense_pairs.pairs.len());
+            assert_equals_dense(&f, &p, &gain, &slope);
         }
+    }
+
+    /// The roots one for one against the dense QR of the same pencil (a
+    /// second solver) within 1e-9 of the largest, and the pairs with Im λ > 0
+    /// by their backward error on it, within 1e-10, with no repair.
+    fn assert_equals_dense(f: &Factors, p: &DampedPencil, gain: &[f64], slope: &[f64]) {
+        let dense = quadratic_eigenvalues(&dense_pencil(f, gain, slope)).unwrap();
+        let roots = p.eigenvalues(gain, slope).expect("converged and checked");
+        assert_eq!(roots.len(), dense.len());
+        let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+        let mut unmatched = dense.clone();
+        for r in &roots {
+            let (i, d) = unmatched
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (i, (l - r).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(d <= 1e-9 * scale, "gain {gain:?}, slope {slope:?}: root {r} is {d:e} from the dense ones");
+            unmatched.swap_remove(i);
+        }
+        let flutter = roots.iter().filter(|l| l.re > 1e-9 * scale).count();
+        println!("gain {gain:?}, slope {slope:?}: {} roots, {flutter} growing", roots.len());
+        let spectrum = p.eigenpairs(gain, slope, |l| l.im > 0.0, |_| None).expect("pairs pass their check").0;
+        let check = dense_pencil(f, gain, slope);
+        let errors = crate::solver::numerics::qep::dense::residuals(&check, &spectrum.pairs);
+        assert!(errors.iter().all(|&e| e <= 1e-10), "{:e}", errors.iter().fold(0.0f64, |a, &b| a.max(b)));
+        let dense_pairs = quadratic_eigenpairs(&check, |l| l.im > 0.0).unwrap();
+        assert_eq!(spectrum.pairs.len(), dense_pairs.pairs.len());
+    }
+
+    /// A double eigenvalue of the base whose two vectors are mixed (any two
+    /// of its plane are eigenvectors, as the QR's of the wheel's
+    /// nodal-diameter pairs are): the bilinear form's defect is of order 1;
+    /// `biorthogonalise` brings it to round-off and keeps both vectors
+    /// eigenvectors (residual at round-off, by hand: Q₀(λ) x = 0).
+    #[test]
+    fn a_mixed_double_eigenvalue_is_made_biorthogonal() {
+        // Modes 1 and 2: equal ω² and damping, coupled to nothing; the others coupled.
+        let omega2 = [1e4, 4e4, 4e4, 9e4, 1.6e5];
+        let damping = Mat::from_fn(5, 5, |i, j| match (i, j) {
+            (1, 1) | (2, 2) => 3.0,
+            (1, _) | (_, 1) | (2, _) | (_, 2) => 0.0,
+            _ if i == j => 2.0 + i as f64,
+            _ => 0.5,
+        });
+        let mut base = DiagonalBase::new(&omega2, &damping).unwrap();
+        let cluster: Vec<usize> =
+            (0..10).filter(|&j| (base.lambda[j] - c64::new(-1.5, (4e4f64 - 2.25).sqrt())).norm() < 1e-9).collect();
+        assert_eq!(cluster.len(), 2, "{:?}", base.lambda);
+        let (a, b) = (cluster[0], cluster[1]);
+        let complex_damping = Mat::from_fn(5, 5, |i, j| c64::new(damping[(i, j)], 0.0));
+        let (xa, xb) = (base.x.col(a).to_owned(), base.x.col(b).to_owned());
+        for i in 0..5 {
+            base.x[(i, a)] = xa[i] + 0.7 * xb[i];
+            base.x[(i, b)] = 0.3 * xa[i] + xb[i];
+        }
+        base.damped_x = &complex_damping * &base.x;
+        let defect = |base: &DiagonalBase| {
+            let form = |p: usize, q: usize| {
+                (0..5)
+                    .map(|i| {
+                        base.x[(i, p)] * (base.damped_x[(i, q)] + (base.lambda[p] + base.lambda[q]) * base.x[(i, q)])
+                    })
+                    .sum::<c64>()
+            };
+            form(a, b).norm() / (form(a, a).norm() * form(b, b).norm()).sqrt()
+        };
+        let residual = |base: &DiagonalBase, j: usize| {
+            let l = base.lambda[j];
+            (0..5)
+                .map(|i| ((l * l + omega2[i]) * base.x[(i, j)] + l * base.damped_x[(i, j)]).norm())
+                .fold(0.0, f64::max)
+                / (l.norm_sqr() + 1.6e5)
+        };
+        assert!(defect(&base) > 0.1, "mixed: {:e}", defect(&base));
+        biorthogonalise(&cluster, &base.lambda, &mut base.x, &mut base.damped_x).unwrap();
+        assert!(defect(&base) < 1e-12, "after: {:e}", defect(&base));
+        for j in [a, b] {
+            assert!(residual(&base, j) < 1e-13, "residual {:e}", residual(&base, j));
+            assert!((base.x.col(j).norm_l2() - 1.0).abs() < 1e-14);
+        }
+        // The double and its conjugate, nothing else.
+        let groups = clusters(&base.lambda, CLUSTER * 400.0);
+        assert_eq!(groups.len(), 2, "{groups:?}");
+        assert!(groups.iter().all(|g| g.len() == 2) && groups.contains(&cluster), "{groups:?}");
     }
 
     /// A base at a coalescence: a mode damped at exactly its critical
@@ -642,7 +928,7 @@ mod tests {
         let p = pencil(&f);
         assert!(p.condition() > BASE_CONDITION, "condition {:e}", p.condition());
         assert!(p.eigenvalues(&[0.3, 0.2], &[0.0, 0.0]).is_none());
-        assert!(p.eigenpairs(&[0.3, 0.2], &[0.0, 0.0], |_| true).is_none());
+        assert!(p.eigenpairs(&[0.3, 0.2], &[0.0, 0.0], |_| true, |_| None).is_none());
     }
 
     /// Through a coalescence of the perturbed pencil as the gain grows (two
