@@ -130,9 +130,9 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 /// same matrices), at μ 0.21, 0.4 and 0.8 and with the friction–velocity law
 /// on: the eigenvalues one for one within 1e-9, and the eigenpairs from the
 /// fast path itself (no dense fallback) with backward errors within 1e-10 on
-/// the dense pencil. Its vectors of the rails' near-double pairs miss that
-/// check (the dense QR's vectors there carry residuals up to 4e-8) and are
-/// recomputed by inverse iteration: 17 of 589 at μ 0.4, measured.
+/// the dense pencil. (The damped base mends the QR's vectors of its
+/// near-double pairs once; a solve that still needed inverse iteration for a
+/// vector prints how many: 0 in every case here, measured.)
 #[test]
 fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
     let analysis = curved();

@@ -64,6 +64,16 @@ struct Secular<'p> {
     scale: f64,
 }
 
+/// The sums over the modes that E(λ) and its derivative are made of (see
+/// `Secular::sums`).
+struct Sums {
+    g1: Vec<c64>,
+    g2: Vec<c64>,
+    b1: Vec<c64>,
+    b2: Vec<c64>,
+    log_q: c64,
+}
+
 impl LowRankPencil {
     pub fn new(
         omega2: Vec<f64>,
@@ -246,32 +256,42 @@ impl LowRankPencil {
 }
 
 impl Secular<'_> {
-    /// E(λ), E'(λ) and Σ_j 2λ/(λ² + ω_j²).
-    fn at(&self, l: c64) -> (Mat<c64>, Mat<c64>, c64) {
-        let (m, r) = (self.m, self.r);
-        let block = m * r;
+    /// Σ_j X_j t_j and Σ_j X_j t_j² for the G and B blocks, and Σ_j t_j,
+    /// with t_j = 1/(s + ω_j²) at s = λ²: the O(k) part of every evaluation.
+    fn sums(&self, s: c64) -> Sums {
+        let block = self.m * self.r;
         let per_mode = if self.pencil.slope.is_some() { 2 * block } else { block };
-        // Σ_j X_j t_j and Σ_j X_j t_j², t_j = 1/(λ² + ω_j²), for the G and B blocks.
         let zero = c64::new(0.0, 0.0);
-        let (mut g1, mut g2, mut b1, mut b2) =
-            (vec![zero; block], vec![zero; block], vec![zero; block], vec![zero; block]);
-        let mut log_q = zero;
-        let l2 = l * l;
+        let mut sums = Sums {
+            g1: vec![zero; block],
+            g2: vec![zero; block],
+            b1: vec![zero; block],
+            b2: vec![zero; block],
+            log_q: zero,
+        };
         for (w, terms) in self.pencil.omega2.iter().zip(self.terms.chunks_exact(per_mode)) {
-            let t = c64::new(1.0, 0.0) / (l2 + w);
+            let t = c64::new(1.0, 0.0) / (s + w);
             let t2 = t * t;
-            log_q += t;
+            sums.log_q += t;
             for p in 0..block {
-                g1[p] += t * terms[p];
-                g2[p] += t2 * terms[p];
+                sums.g1[p] += t * terms[p];
+                sums.g2[p] += t2 * terms[p];
             }
             if per_mode > block {
                 for p in 0..block {
-                    b1[p] += t * terms[block + p];
-                    b2[p] += t2 * terms[block + p];
+                    sums.b1[p] += t * terms[block + p];
+                    sums.b2[p] += t2 * terms[block + p];
                 }
             }
         }
+        sums
+    }
+
+    /// E(λ), E'(λ) and Σ_j 2λ/(λ² + ω_j²).
+    fn at(&self, l: c64) -> (Mat<c64>, Mat<c64>, c64) {
+        let (m, r) = (self.m, self.r);
+        let l2 = l * l;
+        let Sums { g1, g2, b1, b2, log_q } = self.sums(l2);
         // E = E₀ − Σ (G_j + λB_j) t_j;  E' = −Σ B_j t_j + 2λ Σ (G_j + λB_j) t_j².
         let e = Mat::from_fn(r, r, |a, b| {
             let base = c64::new(self.e0[(a, b)], 0.0);
@@ -300,13 +320,41 @@ impl Secular<'_> {
         aberth::correction((0..self.r).map(|a| x[(a, a)]).sum::<c64>() + log_q, z, i)
     }
 
+    /// The same for a root s = λ² of the secular function without a slope
+    /// term, where E depends on λ² only: p'/p = Σ_j 1/(s + ω_j²) + tr(E⁻¹ dE/ds),
+    /// E = E₀ − Σ G_j t_j, dE/ds = Σ G_j t_j².
+    fn correction_squared(&self, z: &[c64], i: usize) -> c64 {
+        let r = self.r;
+        let Sums { g1, g2, log_q, .. } = self.sums(z[i]);
+        let e = Mat::from_fn(r, r, |a, b| c64::new(self.e0[(a, b)], 0.0) - g1[a * r + b]);
+        let de = Mat::from_fn(r, r, |a, b| g2[a * r + b]);
+        let x = e.partial_piv_lu().solve(&de);
+        aberth::correction((0..r).map(|a| x[(a, a)]).sum::<c64>() + log_q, z, i)
+    }
+
     /// All 2k roots λ, or None if the iteration did not converge or the
     /// roots miss the traces.
     fn roots(&self) -> Option<Vec<c64>> {
         let floor = FLOOR * self.scale;
-        let z = aberth::roots(self.start_points(), Scales { floor, stagnation_floor: floor }, |z, i| {
-            self.correction(z, i)
-        })?;
+        let start = self.start_points();
+        let z = if self.pencil.slope.is_none() {
+            // Even in λ without a slope term: the 2k roots are ±√s of k roots
+            // s = λ², found in s at half the evaluations (the start points
+            // come in ± pairs).
+            let squares: Vec<c64> = start.iter().step_by(2).map(|l| l * l).collect();
+            let floor = FLOOR * self.scale * self.scale;
+            let s = aberth::roots(squares, Scales { floor, stagnation_floor: floor }, |z, i| {
+                self.correction_squared(z, i)
+            })?;
+            s.iter()
+                .flat_map(|s| {
+                    let l = s.sqrt();
+                    [l, -l]
+                })
+                .collect()
+        } else {
+            aberth::roots(start, Scales { floor, stagnation_floor: floor }, |z, i| self.correction(z, i))?
+        };
         self.matches_traces(&z).then_some(z)
     }
 
