@@ -273,15 +273,14 @@ impl Secular<'_> {
             let t = c64::new(1.0, 0.0) / (s + w);
             let t2 = t * t;
             sums.log_q += t;
-            for p in 0..block {
-                sums.g1[p] += t * terms[p];
-                sums.g2[p] += t2 * terms[p];
+            let (g, b) = terms.split_at(block);
+            for ((g1, g2), &x) in sums.g1.iter_mut().zip(&mut sums.g2).zip(g) {
+                *g1 += t * x;
+                *g2 += t2 * x;
             }
-            if per_mode > block {
-                for p in 0..block {
-                    sums.b1[p] += t * terms[block + p];
-                    sums.b2[p] += t2 * terms[block + p];
-                }
+            for ((b1, b2), &x) in sums.b1.iter_mut().zip(&mut sums.b2).zip(b) {
+                *b1 += t * x;
+                *b2 += t2 * x;
             }
         }
         sums
