@@ -50,12 +50,20 @@ pub struct Scales {
 /// matrix is singular) is a root either way: correction 0, and the callers'
 /// trace and residual checks judge it.
 pub fn correction(log_derivative: c64, z: &[c64], i: usize) -> c64 {
+    let one = c64::new(1.0, 0.0);
+    let repulsion: c64 = z.iter().enumerate().filter(|&(o, _)| o != i).map(|(_, &zo)| one / (z[i] - zo)).sum();
+    correction_from(log_derivative, repulsion)
+}
+
+/// The same with the repulsion Σ_{o≠i} 1/(z_i − z_o) given: a caller that
+/// iterates on fewer points than there are roots (conjugates implied) sums it
+/// over all of them.
+pub fn correction_from(log_derivative: c64, repulsion: c64) -> c64 {
     if !log_derivative.is_finite() {
         return c64::new(0.0, 0.0);
     }
     let one = c64::new(1.0, 0.0);
     let newton = one / log_derivative;
-    let repulsion: c64 = z.iter().enumerate().filter(|&(o, _)| o != i).map(|(_, &zo)| one / (z[i] - zo)).sum();
     newton / (one - newton * repulsion)
 }
 

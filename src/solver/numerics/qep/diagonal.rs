@@ -96,6 +96,8 @@ pub struct DampedPencil {
     /// The caller's contacts m; the factors hold one more column or row per
     /// shifted rigid mode.
     contacts: usize,
+    /// The shift that moved the rigid modes (0 without one).
+    shift: f64,
     influence: Mat<f64>,
     rows_mass: Mat<f64>,
     rows_damping: Mat<f64>,
@@ -429,6 +431,7 @@ impl DampedPencil {
             rows_damping: rows_damping.clone(),
             rows_stiffness: rows_stiffness.clone(),
             contacts: influence.ncols() - rigid.len(),
+            shift: if rigid.is_empty() { 0.0 } else { shift },
             base,
         })
     }
@@ -584,11 +587,16 @@ impl Change<'_> {
         (e, de, poles)
     }
 
-    /// The Aberth correction of root i, with f'/f = Σ_j 1/(λ − λ_j) + tr(E⁻¹ E').
-    fn correction(&self, z: &[c64], i: usize) -> c64 {
-        let (e, de, poles) = self.at(z[i]);
+    /// f'/f = Σ_j 1/(λ − λ_j) + tr(E⁻¹ E').
+    fn log_derivative(&self, l: c64) -> c64 {
+        let (e, de, poles) = self.at(l);
         let x = e.partial_piv_lu().solve(&de);
-        aberth::correction((0..self.r).map(|a| x[(a, a)]).sum::<c64>() + poles, z, i)
+        (0..self.r).map(|a| x[(a, a)]).sum::<c64>() + poles
+    }
+
+    /// The Aberth correction of root i.
+    fn correction(&self, z: &[c64], i: usize) -> c64 {
+        aberth::correction(self.log_derivative(z[i]), z, i)
     }
 
     /// First-order start points λ_j + (b̃ d̃ᵀ)_jj, nudged apart where they
@@ -617,8 +625,60 @@ impl Change<'_> {
     /// miss the traces.
     fn roots(&self) -> Option<Vec<c64>> {
         let scales = Scales { floor: FLOOR * self.scale, stagnation_floor: STAGNATION_FLOOR * self.scale };
+        // A slope term puts real roots where no pole is (the growing
+        // divergences of a node-sized mass on a negative damper): the
+        // conjugate iteration would fail there, so it is not tried.
+        let sloped = self.slope.iter().any(|&s| s != 0.0);
+        if let Some(z) = (!sloped).then(|| self.conjugate_roots(scales)).flatten().filter(|z| self.matches_traces(z)) {
+            return Some(z);
+        }
         let z = aberth::roots(self.start_points(), scales, |z, i| self.correction(z, i))?;
         self.matches_traces(&z).then_some(z)
+    }
+
+    /// The roots by the iteration on one point of each conjugate pair and on
+    /// the real ones, half the evaluations: the companion matrix is real, so
+    /// its roots are closed under conjugation, as the base's poles are. Real
+    /// points stay on the axis, so this assumes the real roots: one per real
+    /// pole, and two near 0 for each shifted rigid mode (the wheelset's free
+    /// spin, whose pole pair the shift put at ±i√shift; its roots are a real
+    /// pair, ±1e-3 1/s at μ 0.4 on the curved model). Where friction makes
+    /// it otherwise, it does not converge or misses the traces, and
+    /// [`Self::roots`] iterates on all 2k points.
+    fn conjugate_roots(&self, scales: Scales) -> Option<Vec<c64>> {
+        let lambda = &self.base().lambda;
+        let start = self.start_points();
+        let rigid = self.m - self.coupling.contacts;
+        let mut upper: Vec<usize> = (0..lambda.len()).filter(|&j| lambda[j].im > 0.0).collect();
+        let real: Vec<usize> = (0..lambda.len()).filter(|&j| lambda[j].im == 0.0).collect();
+        if 2 * upper.len() + real.len() != lambda.len() {
+            return None;
+        }
+        // The rigid modes' upper poles: those nearest i√shift.
+        let spin = c64::new(0.0, self.coupling.shift.sqrt());
+        upper.sort_by(|&a, &b| (lambda[b] - spin).norm().total_cmp(&(lambda[a] - spin).norm()));
+        upper.truncate(upper.len() - rigid);
+        let u = upper.len();
+        let near_zero = FLOOR * self.scale;
+        let points: Vec<c64> = upper
+            .iter()
+            .map(|&j| start[j])
+            .chain(real.iter().map(|&j| c64::new(start[j].re, 0.0)))
+            .chain((0..rigid).flat_map(|q| [1.0, -1.0].map(|sign| c64::new(sign * near_zero * (q + 1) as f64, 0.0))))
+            .collect();
+        let one = c64::new(1.0, 0.0);
+        let z = aberth::roots(points, scales, |z, i| {
+            let repulsion: c64 =
+                z.iter().enumerate().filter(|&(o, _)| o != i).map(|(_, &zo)| one / (z[i] - zo)).sum::<c64>()
+                    + z[..u].iter().map(|zo| one / (z[i] - zo.conj())).sum::<c64>();
+            let w = aberth::correction_from(self.log_derivative(z[i]), repulsion);
+            if i < u {
+                w
+            } else {
+                c64::new(w.re, 0.0)
+            }
+        })?;
+        Some(z[..u].iter().flat_map(|&l| [l, l.conj()]).chain(z[u..].iter().copied()).collect())
     }
 
     /// Σλ against tr(Λ + b̃ d̃ᵀ) and Σλ² against
@@ -853,6 +913,55 @@ mod tests {
         assert!(errors.iter().all(|&e| e <= 1e-10), "{:e}", errors.iter().fold(0.0f64, |a, &b| a.max(b)));
         let dense_pairs = quadratic_eigenpairs(&check, |l| l.im > 0.0).unwrap();
         assert_eq!(spectrum.pairs.len(), dense_pairs.pairs.len());
+    }
+
+    /// The iteration on one point per conjugate pair (and the real ones)
+    /// finds the same roots as the dense QR of the same pencil (a second
+    /// solver), one for one within 1e-9 of the largest, with and without a
+    /// rigid mode (ω = 0, undamped and untouched by friction: its double root
+    /// at 0 is found by two real points).
+    #[test]
+    fn conjugate_iteration_equals_dense_qr() {
+        for rigid in [false, true] {
+            let mut f = factors(20);
+            if rigid {
+                // Free and untouched by dampers and friction, as the
+                // wheelset's spin nearly is.
+                f.omega2[0] = 0.0;
+                for i in 0..20 {
+                    f.damping[(0, i)] = 0.0;
+                    f.damping[(i, 0)] = 0.0;
+                }
+                for a in 0..2 {
+                    f.influence[(0, a)] = 0.0;
+                    f.rows_mass[(a, 0)] = 0.0;
+                    f.rows_damping[(a, 0)] = 0.0;
+                    f.rows_stiffness[(a, 0)] = 0.0;
+                }
+            }
+            let p = pencil(&f);
+            for gain in [[0.1, -0.05], [0.4, 0.3]] {
+                let change = p.change(&gain, &[0.0, 0.0]).unwrap();
+                let scales = Scales { floor: FLOOR * change.scale, stagnation_floor: STAGNATION_FLOOR * change.scale };
+                let roots = change
+                    .conjugate_roots(scales)
+                    .unwrap_or_else(|| panic!("rigid {rigid}, gain {gain:?}: not converged"));
+                assert!(change.matches_traces(&roots), "rigid {rigid}, gain {gain:?}");
+                let mut dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &[0.0, 0.0])).unwrap();
+                assert_eq!(roots.len(), dense.len());
+                let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+                for r in &roots {
+                    let (i, d) = dense
+                        .iter()
+                        .enumerate()
+                        .map(|(i, l)| (i, (l - r).norm()))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .unwrap();
+                    assert!(d <= 1e-9 * scale, "rigid {rigid}, gain {gain:?}: root {r} is {d:e} from the dense ones");
+                    dense.swap_remove(i);
+                }
+            }
+        }
     }
 
     /// A double eigenvalue of the base whose two vectors are mixed (any two
