@@ -39,9 +39,9 @@
 //!   (ℓ_a z_b ≠ 0, up to 1.7), so b̃ d̃ᵀ is wrong there: 271 of the 589 band
 //!   vectors missed the pair check (up to 2e-7) and, with the
 //!   friction–velocity slope, roots missed the dense QR's by up to 7e-4 1/s.
-//!   [`biorthogonalise`] fixes the form within each cluster.
+//!   `biorthogonalise` fixes the form within each cluster.
 //! - 76 of the 2072 vectors (the rails' near-double pairs) have residuals
-//!   above [`BASE_RESIDUAL`], up to 4e-8; [`repair_vectors`] recomputes them
+//!   above [`BASE_RESIDUAL`], up to 4e-8; `repair_vectors` recomputes them
 //!   by inverse iteration (1.7 s for the 38 LUs, release, 2 cores).
 
 use faer::linalg::solvers::Solve;
@@ -83,7 +83,7 @@ struct DiagonalBase {
     norm: Vec<c64>,
     /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|.
     condition: f64,
-    /// How many of the QR's vectors [`repair_vectors`] recomputed, in what time.
+    /// How many of the QR's vectors `repair_vectors` recomputed, in what time.
     repaired: (usize, std::time::Duration),
 }
 
@@ -197,7 +197,7 @@ impl DiagonalBase {
 }
 
 /// A base vector whose residual ‖Q₀(λ_j) x_j‖ / (|λ_j|² + |λ_j| ‖C₀‖ + ω²_max)
-/// is above this is recomputed by [`repair_vectors`]: a change's vectors
+/// is above this is recomputed by `repair_vectors`: a change's vectors
 /// are sums of the base's and must reach the pair check's 1e-10.
 pub const BASE_RESIDUAL: f64 = 1e-10;
 
@@ -268,7 +268,7 @@ fn repair_vectors(
 }
 
 /// Base eigenvalues closer than this (relative to ω_max) form one cluster
-/// for [`biorthogonalise`]: the wheel's axisymmetry gives exact double
+/// for `biorthogonalise`: the wheel's axisymmetry gives exact double
 /// eigenvalues (its nodal-diameter pairs, 1e-15 apart on the curved model)
 /// and the two rails near-double ones (1e-13 to 1e-9).
 const CLUSTER: f64 = 1e-7;
