@@ -249,9 +249,21 @@ pub fn quadratic_eigenvector(p: &QuadraticPencil, lambda: c64) -> Result<Col<c64
     let pencil = Mat::from_fn(k, k, |i, j| {
         lambda * lambda * p.mass[(i, j)] + lambda * p.damping[(i, j)] + c64::new(p.stiffness[(i, j)], 0.0)
     });
-    let lu = pencil.partial_piv_lu();
     // A start vector with no special relation to the modes.
-    let mut x = Col::from_fn(k, |i| c64::new(1.0 + (i as f64 * 0.618).fract(), 0.0));
+    let start = Col::from_fn(k, |i| c64::new(1.0 + (i as f64 * 0.618).fract(), 0.0));
+    let x = inverse_iteration(&pencil, start, lambda)?;
+    let residual = (&pencil * &x).norm_l2() / pencil.norm_l2();
+    if !(residual < 1e-8) {
+        return Err(QepError::NotConverged(format!("eigenvector at λ = {lambda}: relative residual {residual:.1e}")));
+    }
+    Ok(x)
+}
+
+/// Two steps of inverse iteration with the matrix P(λ) from `start` (one LU),
+/// unit 2-norm; an error where a step is not finite.
+pub(super) fn inverse_iteration(pencil: &Mat<c64>, start: Col<c64>, lambda: c64) -> Result<Col<c64>, QepError> {
+    let lu = pencil.partial_piv_lu();
+    let mut x = start;
     for _ in 0..2 {
         x = lu.solve(&x);
         let norm = x.norm_l2();
@@ -259,10 +271,6 @@ pub fn quadratic_eigenvector(p: &QuadraticPencil, lambda: c64) -> Result<Col<c64
             return Err(QepError::NotConverged(format!("inverse iteration at λ = {lambda}")));
         }
         x *= faer::Scale(c64::new(1.0 / norm, 0.0));
-    }
-    let residual = (&pencil * &x).norm_l2() / pencil.norm_l2();
-    if !(residual < 1e-8) {
-        return Err(QepError::NotConverged(format!("eigenvector at λ = {lambda}: relative residual {residual:.1e}")));
     }
     Ok(x)
 }

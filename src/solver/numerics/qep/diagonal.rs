@@ -49,7 +49,7 @@ use faer::{c64, Col, Mat};
 use rayon::prelude::*;
 
 use super::aberth::{self, Scales, FLOOR, START_GAP, START_OFFSET};
-use super::dense::{companion, Balanced};
+use super::dense::{companion, inverse_iteration, Balanced};
 use super::{check_traces, QepError, Spectrum};
 
 /// The stagnation floor of the iteration, relative to the largest |λ_j|: the
@@ -236,17 +236,8 @@ fn repair_vectors(
             let pencil = Mat::from_fn(k, k, |a, b| {
                 l * damping[(a, b)] + if a == b { l * l + omega2[a] } else { c64::new(0.0, 0.0) }
             });
-            let lu = pencil.partial_piv_lu();
-            let mut v = x.col(j).to_owned();
-            for _ in 0..2 {
-                v = lu.solve(&v);
-                let norm = v.norm_l2();
-                if !(norm.is_finite() && norm > 0.0) {
-                    return Err(QepError::NotConverged(format!("base vector at λ = {l}: inverse iteration failed")));
-                }
-                v *= faer::Scale(c64::new(1.0 / norm, 0.0));
-            }
-            Ok(v)
+            // From x_j, not a generic vector: the two of a double keep apart.
+            inverse_iteration(&pencil, x.col(j).to_owned(), l)
         })
         .collect();
     let mut repaired = 0;
@@ -809,7 +800,7 @@ impl Change<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::numerics::qep::test_numbers::numbers;
+    use crate::solver::numerics::qep::test_numbers::{matched_one_for_one, numbers};
     use crate::solver::numerics::qep::{quadratic_eigenpairs, quadratic_eigenvalues, QuadraticPencil};
 
     /// A damped pencil like the model's: ascending ω² with a twin pair, a
@@ -892,18 +883,9 @@ mod tests {
     fn assert_equals_dense(f: &Factors, p: &DampedPencil, gain: &[f64], slope: &[f64]) {
         let dense = quadratic_eigenvalues(&dense_pencil(f, gain, slope)).unwrap();
         let roots = p.eigenvalues(gain, slope).expect("converged and checked");
-        assert_eq!(roots.len(), dense.len());
         let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-        let mut unmatched = dense.clone();
-        for r in &roots {
-            let (i, d) = unmatched
-                .iter()
-                .enumerate()
-                .map(|(i, l)| (i, (l - r).norm()))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap();
+        for (r, d) in matched_one_for_one(&roots, &dense) {
             assert!(d <= 1e-9 * scale, "gain {gain:?}, slope {slope:?}: root {r} is {d:e} from the dense ones");
-            unmatched.swap_remove(i);
         }
         let flutter = roots.iter().filter(|l| l.re > 1e-9 * scale).count();
         println!("gain {gain:?}, slope {slope:?}: {} roots, {flutter} growing", roots.len());
@@ -947,18 +929,10 @@ mod tests {
                     .conjugate_roots(scales)
                     .unwrap_or_else(|| panic!("rigid {rigid}, gain {gain:?}: not converged"));
                 assert!(change.matches_traces(&roots), "rigid {rigid}, gain {gain:?}");
-                let mut dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &[0.0, 0.0])).unwrap();
-                assert_eq!(roots.len(), dense.len());
+                let dense = quadratic_eigenvalues(&dense_pencil(&f, &gain, &[0.0, 0.0])).unwrap();
                 let scale = dense.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-                for r in &roots {
-                    let (i, d) = dense
-                        .iter()
-                        .enumerate()
-                        .map(|(i, l)| (i, (l - r).norm()))
-                        .min_by(|a, b| a.1.total_cmp(&b.1))
-                        .unwrap();
+                for (r, d) in matched_one_for_one(&roots, &dense) {
                     assert!(d <= 1e-9 * scale, "rigid {rigid}, gain {gain:?}: root {r} is {d:e} from the dense ones");
-                    dense.swap_remove(i);
                 }
             }
         }

@@ -76,9 +76,32 @@ pub fn check_traces(trace: f64, trace2: f64, trace2_scale: f64, values: &[c64]) 
     Ok(())
 }
 
-/// Test pencils' entries, the same in every run.
+/// Test pencils' entries, the same in every run, and the comparison of
+/// two spectra.
 #[cfg(test)]
 pub(crate) mod test_numbers {
+    use faer::c64;
+
+    /// Each of `roots` matched to the nearest not yet matched value of
+    /// `reference` (one for one), with its distance to it.
+    pub fn matched_one_for_one(roots: &[c64], reference: &[c64]) -> Vec<(c64, f64)> {
+        assert_eq!(roots.len(), reference.len(), "spectra of different sizes");
+        let mut unmatched = reference.to_vec();
+        roots
+            .iter()
+            .map(|&r| {
+                let (i, d) = unmatched
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| (i, (l - r).norm()))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .expect("as many reference values as roots");
+                unmatched.swap_remove(i);
+                (r, d)
+            })
+            .collect()
+    }
+
     /// Deterministic numbers in [−1, 1).
     pub fn numbers(seed: u64) -> impl FnMut() -> f64 {
         let mut state = seed;

@@ -501,7 +501,7 @@ fn nearest_gaps(values: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::numerics::qep::test_numbers::numbers;
+    use crate::solver::numerics::qep::test_numbers::{matched_one_for_one, numbers};
 
     const UNTOUCHED: usize = 40;
 
@@ -584,22 +584,13 @@ mod tests {
                 (false, false) => -mc[(i - k, j - k)],
             });
             let reference = companion.eigenvalues().unwrap();
-            assert_eq!(roots.len(), reference.len());
             let flutter = roots.iter().filter(|l| l.re > 1e-3 * l.norm()).count();
             assert!(flutter >= 1, "the example should have a flutter mode: {roots:?}");
-            let mut unmatched = reference.clone();
-            for l in &roots {
-                let (index, distance) = unmatched
-                    .iter()
-                    .enumerate()
-                    .map(|(i, r)| (i, (r - l).norm()))
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .unwrap();
+            for (l, distance) in matched_one_for_one(&roots, &reference) {
                 assert!(
                     distance <= 1e-10 * l.norm(),
                     "slope {with_slope}, weak twins {weak_twins}, root {l}: nearest dense eigenvalue {distance:e} away"
                 );
-                unmatched.swap_remove(index);
             }
         }
     }
