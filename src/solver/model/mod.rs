@@ -8,6 +8,8 @@ pub mod contact;
 pub mod contact_patch;
 pub mod elements;
 pub mod section;
+pub mod section_mesh;
+pub mod section_warping;
 pub mod size;
 pub mod statics;
 pub mod track;

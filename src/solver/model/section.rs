@@ -12,8 +12,11 @@
 //!   section, φ = 0 on the outline, J = 2∫φ dA, by finite differences on a
 //!   regular grid with the Shortley–Weller boundary stencil (second-order
 //!   accurate on a curved boundary; unsymmetric, hence sparse LU);
-//! - shear coefficients and the shear centre are *not* computed: they are the
-//!   60E1 figures from `facts.md` (see [`SectionProperties`]).
+//! - the shear centre and the warping constant: the Saint-Venant warping
+//!   function on a quadratic triangle mesh of the outline
+//!   ([`super::section_warping`]);
+//! - the shear coefficients are *not* computed: they are the 60E1 figures from
+//!   `facts.md` (see [`SectionProperties`]).
 //!
 //! Checks beyond the unit tests (run while building the outline): the torsion
 //! solver on a reconstruction of the 60E1 outline of EN 13674-1 gives
@@ -28,6 +31,9 @@ use faer::Col;
 use glam::DVec2;
 use serde::Deserialize;
 
+use crate::solver::model::section_mesh::SectionMesh;
+use crate::solver::model::section_warping::warping_properties;
+
 /// The CHN60 outline shipped with the crate, so the binary runs from anywhere.
 const CHN60_TOML: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/chn60-rail-profile.toml"));
 
@@ -39,8 +45,10 @@ pub const TORSION_GRID_SPACING: f64 = 0.5e-3;
 pub const SHEAR_COEFFICIENT_VERTICAL_60E1: f64 = 0.39;
 /// Shear coefficient κ for lateral shear, borrowed from 60E1 (`facts.md`).
 pub const SHEAR_COEFFICIENT_LATERAL_60E1: f64 = 0.55;
-/// Distance of the shear centre below the centroid, borrowed from 60E1 (`facts.md`), m.
-pub const SHEAR_CENTRE_BELOW_CENTROID_60E1: f64 = 0.034;
+/// Element size of the section mesh on which [`RailProfile::properties`]
+/// solves the warping function: on CHN60 the shear centre moves by 3 µm and Γ
+/// by 0.01 % from this size to a quarter of it.
+pub const WARPING_MESH_SIZE: f64 = 0.006;
 
 /// Largest number of grid nodes a torsion solve may use (about 1 GB of LU
 /// factors); beyond it the spacing is surely a unit mistake.
@@ -112,9 +120,11 @@ pub struct SectionProperties {
     /// Timoshenko shear coefficient for lateral shear. Borrowed from 60E1
     /// ([`SHEAR_COEFFICIENT_LATERAL_60E1`]), not computed from the outline.
     pub shear_coefficient_lateral: f64,
-    /// Shear centre (y, z), m: on the symmetry line, the 60E1 offset
-    /// [`SHEAR_CENTRE_BELOW_CENTROID_60E1`] below the centroid (borrowed, not computed).
+    /// Shear centre (y, z), m, from the warping function (CHN60: 36.2 mm below
+    /// the centroid; 60E1's published figure is about 34 mm).
     pub shear_centre: DVec2,
+    /// Warping constant Γ about the shear centre, m⁶.
+    pub warping_constant: f64,
 }
 
 /// Area integrals of a polygon about the frame origin.
@@ -181,10 +191,14 @@ impl RailProfile {
         &self.outline
     }
 
-    /// All beam properties; the torsion constant on a [`TORSION_GRID_SPACING`] grid.
+    /// All beam properties; the torsion constant on a [`TORSION_GRID_SPACING`]
+    /// grid, the shear centre and Γ on a [`WARPING_MESH_SIZE`] mesh (which
+    /// needs an outline symmetric about y = 0).
     pub fn properties(&self) -> Result<SectionProperties, SectionError> {
         let m = area_moments(&self.outline);
         let centroid = DVec2::new(m.first_y / m.area, m.first_z / m.area);
+        let mesh = SectionMesh::new(self, WARPING_MESH_SIZE).map_err(|e| SectionError::Solver(e.to_string()))?;
+        let warping = warping_properties(&mesh).map_err(|e| SectionError::Solver(e.to_string()))?;
         Ok(SectionProperties {
             area: m.area,
             centroid,
@@ -194,7 +208,8 @@ impl RailProfile {
             torsion_constant: self.torsion_constant(TORSION_GRID_SPACING)?,
             shear_coefficient_vertical: SHEAR_COEFFICIENT_VERTICAL_60E1,
             shear_coefficient_lateral: SHEAR_COEFFICIENT_LATERAL_60E1,
-            shear_centre: centroid - DVec2::new(0.0, SHEAR_CENTRE_BELOW_CENTROID_60E1),
+            shear_centre: warping.shear_centre,
+            warping_constant: warping.warping_constant,
         })
     }
 
@@ -536,7 +551,7 @@ impl Grid {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use std::f64::consts::PI;
 
@@ -572,7 +587,7 @@ mod tests {
 
     /// Saint-Venant's series for a rectangle a × b, a ≥ b (Timoshenko & Goodier §109):
     /// J = a b³ [1/3 − (64/π⁵)(b/a) Σ_{n odd} tanh(nπa/2b)/n⁵].
-    fn rectangle_torsion_series(a: f64, b: f64) -> f64 {
+    pub(crate) fn rectangle_torsion_series(a: f64, b: f64) -> f64 {
         let sum: f64 = (0..200)
             .map(|k| {
                 let n = (2 * k + 1) as f64;
@@ -620,7 +635,18 @@ mod tests {
         let p = chn60().properties().unwrap();
         assert_eq!(p.shear_coefficient_vertical, 0.39);
         assert_eq!(p.shear_coefficient_lateral, 0.55);
-        assert!((p.centroid.y - p.shear_centre.y - 0.034).abs() < 1e-15);
+    }
+
+    /// The computed shear centre lies on the symmetry line, below the
+    /// centroid (towards the foot, whose lateral I exceeds the head's), within
+    /// 10 % of 60E1's published 34 mm (`facts.md`): a plausibility check
+    /// against a similar rail, not a CHN60 figure.
+    #[test]
+    fn chn60_shear_centre_is_below_the_centroid_like_60e1s() {
+        let p = chn60().properties().unwrap();
+        let below = p.centroid.y - p.shear_centre.y;
+        assert!(p.shear_centre.x.abs() < 1e-12, "{:?}", p.shear_centre);
+        assert!(relative_error(below, 0.034) < 0.1, "shear centre {below} m below the centroid");
     }
 
     #[test]
