@@ -7,6 +7,7 @@ pub mod constraints;
 pub mod contact;
 pub mod contact_patch;
 pub mod elements;
+pub mod rail_solid;
 pub mod section;
 pub mod section_mesh;
 pub mod section_warping;
