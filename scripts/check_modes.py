@@ -54,6 +54,8 @@ def main():
 
     with open(f"{args.dir}/model.json") as f:
         model = json.load(f)
+    if model.get("couplings"):
+        sys.exit("model.json has beam-solid couplings (track.solid_length > 0): this check handles beam rails only")
     k = scipy.io.mmread(f"{args.dir}/K.mtx").tocsc()
     m = scipy.io.mmread(f"{args.dir}/M.mtx").tocsc()
     t = tied_transformation(model["ndof"], model["fixed_dofs"], model["ties"], model["wheelset_dofs"])

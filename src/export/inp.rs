@@ -138,6 +138,11 @@ impl EquivalentRectangle {
 /// Writes the deck for `model` to `path` atomically.
 pub fn export_inp(model: &Model, path: &Path, options: &DeckOptions) -> Result<DeckSummary, InpError> {
     options.validate()?;
+    if !options.wheelset_only && model.rails.iter().any(|r| r.solid.is_some()) {
+        return Err(InpError::Invalid(
+            "the deck cannot hold the solid rail segment yet (its distributing couplings): use --wheelset-only or --set track.solid_length=0".into(),
+        ));
+    }
     let supports = ground_supports(model, options.wheelset_only);
     let section = if options.wheelset_only { None } else { Some(model.profile.properties()?) };
     let mut summary = DeckSummary::default();

@@ -94,6 +94,10 @@ struct ModelExport<'a> {
     /// Constraints Σ w u[dof] = 0 of the frictionless tied system: the
     /// contacts' normal gaps.
     ties: Vec<LinearConstraint>,
+    /// The distributing couplings of the beam rails to their solid segments
+    /// (six rows per joint; each row's first DOF is the beam node's, the one
+    /// eliminated). Empty without a solid segment.
+    couplings: &'a [LinearConstraint],
     contacts: Vec<ContactExport<'a>>,
     /// DOFs that may be eliminated by a tie (wheelset DOFs).
     wheelset_dofs: usize,
@@ -134,6 +138,7 @@ pub fn export_matrices(model: &Model, statics: Option<&StaticContactForces>, dir
         ndof: model.ndof,
         fixed_dofs: &model.fixed_dofs,
         ties: gaps.clone(),
+        couplings: &model.couplings,
         contacts,
         wheelset_dofs: 3 * model.wheelset.mesh.nodes.len(),
         cutoff_hz: model.scenario.analysis.cutoff_hz,

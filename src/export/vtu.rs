@@ -101,14 +101,20 @@ impl VtuGrid {
             grid.add_cell(&nodes, CellType::QuadraticWedge, Part::Wheelset, CellKind::Solid);
         }
         for rail in &model.rails {
-            for pair in rail.nodes.windows(2) {
-                grid.add_cell(pair, CellType::Line, model.part[pair[0]], CellKind::RailBeam);
+            for (a, b) in rail.beam_elements() {
+                grid.add_cell(&[a, b], CellType::Line, model.part[a], CellKind::RailBeam);
+            }
+            if let Some(segment) = &rail.solid {
+                for element in &segment.solid.mesh.wedge15 {
+                    let nodes = WEDGE15_TO_VTK.map(|k| segment.first_node + element[k]);
+                    grid.add_cell(&nodes, CellType::QuadraticWedge, model.part[nodes[0]], CellKind::Solid);
+                }
             }
         }
         for support in &model.supports {
             // A solid node carries its spring itself; a beam node through a
             // rigid offset to the rail foot.
-            let attached = if model.part[support.node] == Part::Wheelset {
+            let attached = if model.node_dofs(support.node) == 3 {
                 support.node
             } else {
                 grid.add_point(

@@ -2,7 +2,8 @@
 //!
 //! - [`scenario`]: the inputs (a TOML file and `--set` overrides), validated, and
 //!   [`scenario::keys`], which says which keys change the structure and which only the complex step.
-//! - [`model`]: the finite element model: rail section and track layout, the wheelset's geometry and
+//! - [`model`]: the finite element model: rail section (its outline, triangle mesh and warping) and
+//!   track layout, the solid rail segment and its couplings to the beams, the wheelset's geometry and
 //!   mesh, element matrices ([`model::elements`]: Timoshenko beams, quadratic solids), contacts, the
 //!   static contact forces, global assembly and the contact ties.
 //! - [`numerics`]: railway-free linear algebra: the symmetric eigen solvers ([`numerics::eigen`]) and

@@ -25,7 +25,7 @@ use crate::solver::model::track::RailLayout;
 use crate::solver::model::Model;
 
 use rails::add_rails;
-use solid_faces::add_wheelset;
+use solid_faces::add_solids;
 use springs::add_springs;
 
 /// Displacement of a vertex and its derivatives along the tangents A and B.
@@ -260,7 +260,7 @@ impl SceneGeometry {
     pub fn new(model: &Model) -> SceneGeometry {
         let mut geometry = SceneGeometry::empty(landmarks(model), model.ndof);
         let start = geometry.begin_chunk(Layer::Always);
-        add_wheelset(&mut geometry, model);
+        add_solids(&mut geometry, model);
         geometry.end_chunk(start);
         add_rails(&mut geometry, model);
         let top = sleeper_top(model);

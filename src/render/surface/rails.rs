@@ -105,12 +105,23 @@ fn stations(rail_x: &[f64]) -> Vec<(usize, f64)> {
 pub(super) fn add_rails(geometry: &mut SceneGeometry, model: &Model) {
     let outline = thin_outline(model.profile.outline());
     for rail in &model.rails {
-        add_rail(geometry, model, rail, &outline);
+        // One sweep per run of beam elements: the solid segment (drawn with the solids) splits them.
+        match &rail.solid {
+            None => add_beam_run(geometry, model, rail, &rail.nodes, &outline),
+            Some(segment) => {
+                let (before, after) = rail.nodes.split_at(segment.gap + 1);
+                add_beam_run(geometry, model, rail, before, &outline);
+                add_beam_run(geometry, model, rail, after, &outline);
+            }
+        }
     }
 }
 
-fn add_rail(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, outline: &[OutlinePoint]) {
-    let x: Vec<f64> = rail.nodes.iter().map(|&n| model.positions[n].x).collect();
+fn add_beam_run(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, nodes: &[usize], outline: &[OutlinePoint]) {
+    if nodes.len() < 2 {
+        return;
+    }
+    let x: Vec<f64> = nodes.iter().map(|&n| model.positions[n].x).collect();
     // Ring layout: one vertex per outline point, two at a crease.
     let ring: Vec<(usize, DVec2)> = outline
         .iter()
@@ -121,7 +132,7 @@ fn add_rail(geometry: &mut SceneGeometry, model: &Model, rail: &Rail, outline: &
         .collect();
     let (mut rings, mut ring_x) = (Vec::new(), Vec::new());
     for (e, xi) in stations(&x) {
-        let (a, b) = (rail.nodes[e], rail.nodes[e + 1]);
+        let (a, b) = (nodes[e], nodes[e + 1]);
         let length = x[e + 1] - x[e];
         let axis = model.positions[a].lerp(model.positions[b], xi);
         let first_dofs = [model.first_dof[a], model.first_dof[b]];

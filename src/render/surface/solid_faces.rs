@@ -1,5 +1,6 @@
-//! The wheelset's drawn surface: the boundary faces of its quadratic solid
-//! elements (faces used by exactly one element), each subdivided and
+//! The drawn surface of the solids (the wheelset, the rails' solid
+//! segments): the boundary faces of their quadratic elements (faces used by
+//! exactly one element), each subdivided and
 //! interpolated with the face's own quadratic shape functions, so the
 //! curved tread, flange and web look smooth and deform as the elements do.
 
@@ -8,6 +9,7 @@ use std::collections::HashMap;
 use glam::{DVec2, DVec3};
 
 use crate::solver::model::elements::solid::SolidElementKind;
+use crate::solver::model::wheelset::SolidMesh;
 use crate::solver::model::Model;
 
 use super::{Interpolation, SceneGeometry};
@@ -24,9 +26,9 @@ struct Face {
     nodes: Vec<usize>,
 }
 
-/// The faces of all elements that no other element shares.
-fn boundary_faces(model: &Model) -> Vec<Face> {
-    let mesh = &model.wheelset.mesh;
+/// The faces of all elements of `mesh` that no other element shares, on the
+/// model's nodes (the mesh's node 0 is model node `first_node`).
+fn boundary_faces(mesh: &SolidMesh, first_node: usize) -> Vec<Face> {
     let elements = mesh
         .hex20
         .iter()
@@ -36,7 +38,7 @@ fn boundary_faces(model: &Model) -> Vec<Face> {
     let mut faces = Vec::new();
     for (kind, element) in elements {
         for local in kind.faces() {
-            let nodes: Vec<usize> = local.iter().map(|&a| element[a]).collect();
+            let nodes: Vec<usize> = local.iter().map(|&a| first_node + element[a]).collect();
             let mut key = nodes[..nodes.len() / 2].to_vec();
             key.sort_unstable();
             *count.entry(key).or_insert(0) += 1;
@@ -151,13 +153,21 @@ fn lattice_index(lattice: &[DVec2], p: DVec2) -> usize {
     lattice.iter().position(|q| q.distance_squared(p) < 1e-18).expect("edge point on the face lattice")
 }
 
-/// Adds the wheelset's boundary surface and its element edges (each edge once).
-pub(super) fn add_wheelset(geometry: &mut SceneGeometry, model: &Model) {
+/// Adds the boundary surfaces and element edges (each edge once) of the
+/// wheelset and of the rails' solid segments.
+pub(super) fn add_solids(geometry: &mut SceneGeometry, model: &Model) {
+    add_solid(geometry, model, &model.wheelset.mesh, 0);
+    for segment in model.rails.iter().filter_map(|r| r.solid.as_ref()) {
+        add_solid(geometry, model, &segment.solid.mesh, segment.first_node);
+    }
+}
+
+fn add_solid(geometry: &mut SceneGeometry, model: &Model, mesh: &SolidMesh, first_node: usize) {
     let positions = &model.positions;
     let m = FACE_SUBDIVISIONS;
     let lattices = [8, 6].map(|nodes| (nodes, face_lattice(nodes, m), edge_points(nodes, m)));
     let mut drawn_edges = std::collections::HashSet::new();
-    for face in boundary_faces(model) {
+    for face in boundary_faces(mesh, first_node) {
         let count = face.nodes.len();
         let (_, (lattice, triangles), edges) =
             lattices.iter().find(|(nodes, ..)| *nodes == count).expect("faces are quads or triangles");

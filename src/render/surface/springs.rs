@@ -67,7 +67,9 @@ pub(super) fn add_springs(geometry: &mut SceneGeometry, model: &Model, sleeper_t
     for (index, rail) in model.rails.iter().enumerate() {
         let sleeper_springs = |axis: usize| {
             let mut offsets: Vec<DVec3> = Vec::new();
-            let acting = model.supports.iter().filter(|s| s.kind == SupportKind::Sleeper(rail.side) && s.axis == axis);
+            let acting = model.supports.iter().filter(|s| {
+                s.kind == SupportKind::Sleeper(rail.side) && s.axis == axis && model.node_dofs(s.node) == 6
+            });
             for s in acting {
                 if offsets.iter().all(|o| o.distance(s.offset) > 1e-9) {
                     offsets.push(s.offset);
@@ -81,7 +83,12 @@ pub(super) fn add_springs(geometry: &mut SceneGeometry, model: &Model, sleeper_t
         let edge = rail.frame.to_global(foot_edge(&model.profile, field) - rail.profile_centroid);
         let x: Vec<f64> = rail.nodes.iter().map(|&n| model.positions[n].x).collect();
         for support in &layout.supports {
-            let Some((e, xi)) = element_at(&x, support.x) else { continue };
+            // Supports under a solid segment act on its foot nodes; their glyphs are not drawn yet.
+            let Some((e, xi)) =
+                element_at(&x, support.x).filter(|&(e, _)| rail.solid.as_ref().is_none_or(|s| s.gap != e))
+            else {
+                continue;
+            };
             let (a, b) = (rail.nodes[e], rail.nodes[e + 1]);
             let axis = model.positions[a].lerp(model.positions[b], xi);
             let anchor = |offset: DVec3| SectionPoint {

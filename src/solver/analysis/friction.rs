@@ -98,7 +98,8 @@ impl ReducedFriction {
             let range = sym.col_ptr()[s]..sym.col_ptr()[s + 1];
             sparse(reduction.reduce_functional(&sym.row_idx()[range.clone()], &a.val()[range]))
         };
-        let slaves = reduction.slaves();
+        // The reduction's first constraints are the contacts' ties (couplings may follow).
+        let slaves = &reduction.slaves()[..contacts.len()];
         let weight_at = |g: &LinearConstraint, s: usize| -> f64 {
             g.dofs.iter().zip(&g.weights).filter(|(&d, _)| d == s).map(|(_, &w)| w).sum()
         };

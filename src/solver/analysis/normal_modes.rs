@@ -35,7 +35,12 @@ impl TiedSystem {
     pub fn new(model: &Model) -> Result<Self, ConstraintError> {
         let parts = model.dof_parts();
         let gaps = model.contact_ties();
-        let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &gaps, |d| parts[d] == Part::Wheelset)?;
+        // The ties eliminate a wheel DOF each, the couplings their beam node's DOF (each row's first).
+        let coupled: std::collections::HashSet<usize> = model.couplings.iter().map(|c| c.dofs[0]).collect();
+        let constraints: Vec<_> = gaps.iter().chain(&model.couplings).cloned().collect();
+        let reduction = DofReduction::new(model.ndof, &model.fixed_dofs, &constraints, |d| {
+            parts[d] == Part::Wheelset || coupled.contains(&d)
+        })?;
         let m = &model.matrices;
         let ((stiffness, mass), damping_groups) = rayon::join(
             || rayon::join(|| reduction.reduce(&m.stiffness), || reduction.reduce(&m.mass)),
@@ -50,17 +55,22 @@ impl TiedSystem {
     }
 
     /// Per reduced DOF: whether the Craig–Bampton reduction condenses it,
-    /// i.e. it belongs to the wheelset and no contact tie names it. The
-    /// wheelset touches the rails only through the ties, so the reduction's
-    /// boundary is the DOFs of the tie expressions: the contact nodes' kept
-    /// DOFs (they also hold the wheelset's spin, which the normal ties leave
-    /// free) and the rail nodes'.
-    pub fn wheelset_interior(&self, model: &Model) -> Vec<bool> {
-        let parts = model.dof_parts();
+    /// i.e. it belongs to a solid (the wheelset, or a rail's solid segment)
+    /// and no contact tie names it. The solids touch the rest only through
+    /// the ties and, for a rail's solid, through the couplings to its beams
+    /// (whose eliminated beam node joins the face to the next beam node), so
+    /// the reduction's boundary is the DOFs of the tie expressions (the
+    /// contact nodes' kept DOFs, which also hold the wheelset's spin) and the
+    /// beam nodes next to the joints.
+    pub fn solid_interior(&self, model: &Model) -> Vec<bool> {
         let mut interior = vec![false; self.reduction.reduced_len()];
-        for (d, &part) in parts.iter().enumerate().take(model.ndof) {
-            if let Some(r) = self.reduction.identity_index(d) {
-                interior[r] = part == Part::Wheelset;
+        for n in 0..model.positions.len() {
+            if model.node_dofs(n) != 3 {
+                continue;
+            }
+            let first = model.first_dof[n];
+            for r in (first..first + 3).filter_map(|d| self.reduction.identity_index(d)) {
+                interior[r] = true;
             }
         }
         for tie in model.contact_ties() {
@@ -71,27 +81,22 @@ impl TiedSystem {
         interior
     }
 
-    /// The mass matrix entries of one rail on the reduced DOFs. The mass
-    /// matrix has no entries between parts (each element belongs to one
-    /// part), and every rail DOF is either fixed or kept as it is by the tie
-    /// reduction (the eliminated DOFs are the wheelset's), so the rail's
-    /// kinetic energy is qᵀ M_rail q on the reduced vector q.
+    /// The mass matrix of one rail on the reduced DOFs, Tᵀ M_rail T: the
+    /// mass matrix has no entries between parts (each element belongs to
+    /// one part), so the rail's kinetic energy is qᵀ (Tᵀ M_rail T) q.
     pub fn rail_mass(&self, model: &Model, rail: Part) -> SparseColMat<usize, f64> {
         let parts = model.dof_parts();
         let m = &model.matrices.mass;
         let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-        let reduced = |d: usize| self.reduction.identity_index(d);
         let mut entries = Vec::new();
         for c in (0..model.ndof).filter(|&c| parts[c] == rail) {
-            let Some(rc) = reduced(c) else { continue };
             for p in col_ptr[c]..col_ptr[c + 1] {
-                if let Some(rr) = reduced(row_idx[p]) {
-                    entries.push(Triplet::new(rr, rc, val[p]));
-                }
+                entries.push(Triplet::new(row_idx[p], c, val[p]));
             }
         }
-        let n = self.reduction.reduced_len();
-        SparseColMat::try_new_from_triplets(n, n, &entries).expect("reduced indices are below the reduced size")
+        let block = SparseColMat::try_new_from_triplets(model.ndof, model.ndof, &entries)
+            .expect("full indices are below the model's size");
+        self.reduction.reduce(&block)
     }
 }
 
@@ -143,7 +148,7 @@ impl NormalModeAnalysis {
                 (ModalBasis { modes, map: None }, report)
             }
             Some(interior_cutoff) => {
-                let interior = tied.wheelset_interior(model);
+                let interior = tied.solid_interior(model);
                 let reduction = timings
                     .time("wheelset reduction", || {
                         let on_slice = progress("wheelset reduction");

@@ -153,9 +153,14 @@ impl Assembler {
         }
     }
 
-    /// Adds every element of a solid mesh whose node i owns DOFs 3i..3i+3
-    /// (element matrices in parallel, assembly serial).
-    pub fn add_solid_mesh(&mut self, mesh: &SolidMesh, material: &Material) -> Result<(), SolidError> {
+    /// Adds every element of a solid mesh whose node i owns DOFs
+    /// `first_dof` + 3i .. + 3 (element matrices in parallel, assembly serial).
+    pub fn add_solid_mesh(
+        &mut self,
+        mesh: &SolidMesh,
+        first_dof: usize,
+        material: &Material,
+    ) -> Result<(), SolidError> {
         let solids: Vec<(SolidElementKind, &[usize])> = mesh
             .hex20
             .iter()
@@ -173,7 +178,7 @@ impl Assembler {
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             for ((_, nodes), el) in chunk.iter().zip(&elements) {
-                let dofs: Vec<usize> = nodes.iter().flat_map(|&n| (0..3).map(move |d| 3 * n + d)).collect();
+                let dofs: Vec<usize> = nodes.iter().flat_map(|&n| (0..3).map(move |d| first_dof + 3 * n + d)).collect();
                 self.add_element(&dofs, &el.stiffness, &el.mass);
             }
         }

@@ -3,7 +3,9 @@
 //! (Tᵀ K T, Tᵀ M T) stays symmetric and sparse. Yuan's method ties the normal
 //! displacements at each contact exactly, with no contact spring.
 
+use faer::sparse::linalg::matmul::sparse_sparse_matmul;
 use faer::sparse::{SparseColMat, Triplet};
+use faer::Par;
 use faer::{Mat, MatRef};
 use serde::Serialize;
 
@@ -102,23 +104,25 @@ impl DofReduction {
         }
     }
 
-    /// Tᵀ A T for a symmetric sparse A on the full DOFs.
+    /// Tᵀ A T for a sparse A on the full DOFs, as two sparse products (the
+    /// fill is only the product's: a coupling's slave has hundreds of terms,
+    /// and the pairs of its terms would be far too many triplets).
     pub fn reduce(&self, a: &SparseColMat<usize, f64>) -> SparseColMat<usize, f64> {
-        let sym = a.symbolic();
-        let (col_ptr, row_idx, val) = (sym.col_ptr(), sym.row_idx(), a.val());
-        let mut triplets = Vec::with_capacity(val.len());
-        for j in 0..a.ncols() {
-            for p in col_ptr[j]..col_ptr[j + 1] {
-                let (i, v) = (row_idx[p], val[p]);
-                for &(ri, wi) in &self.terms[i] {
-                    for &(rj, wj) in &self.terms[j] {
-                        triplets.push(Triplet::new(ri, rj, v * wi * wj));
-                    }
-                }
+        let (mut forward, mut transposed) = (Vec::new(), Vec::new());
+        for (i, terms) in self.terms.iter().enumerate() {
+            for &(r, w) in terms {
+                forward.push(Triplet::new(i, r, w));
+                transposed.push(Triplet::new(r, i, w));
             }
         }
-        SparseColMat::try_new_from_triplets(self.reduced, self.reduced, &triplets)
-            .expect("reduced indices are below the reduced size")
+        let n = self.terms.len();
+        let t = SparseColMat::try_new_from_triplets(n, self.reduced, &forward).expect("indices are below the sizes");
+        let tt =
+            SparseColMat::try_new_from_triplets(self.reduced, n, &transposed).expect("indices are below the sizes");
+        let product = |l: &SparseColMat<usize, f64>, r: &SparseColMat<usize, f64>| {
+            sparse_sparse_matmul(l.as_ref(), r.as_ref(), 1.0, Par::Seq).expect("a sparse product fits in memory")
+        };
+        product(&tt, &product(a, &t))
     }
 
     /// The DOF eliminated by each constraint, in constraint order.

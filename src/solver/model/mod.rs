@@ -1,12 +1,15 @@
 //! The whole finite element model of a scenario: the solid wheelset on its
-//! primary suspension, two canted Timoshenko-beam rails on sleeper supports,
-//! and the two wheel–rail contact pairs, with the static contact forces.
+//! primary suspension, two canted Timoshenko-beam rails on sleeper supports
+//! (solid over `track.solid_length` at the wheelset, joined to the beams by
+//! distributing couplings), and the two wheel–rail contact pairs, with the
+//! static contact forces.
 
 pub mod assembly;
 pub mod constraints;
 pub mod contact;
 pub mod contact_patch;
 pub mod elements;
+pub mod rail_coupling;
 pub mod rail_solid;
 pub mod section;
 pub mod section_mesh;
@@ -26,7 +29,10 @@ use crate::solver::model::constraints::LinearConstraint;
 use crate::solver::model::contact::{contact_frame, ContactFrame, Side};
 use crate::solver::model::contact_patch::ContactCurvatures;
 use crate::solver::model::elements::beam::{timoshenko_element, BeamSection};
+use crate::solver::model::rail_coupling::{distributing_coupling, FaceNode};
+use crate::solver::model::rail_solid::RailSolid;
 use crate::solver::model::section::RailProfile;
+use crate::solver::model::section_mesh::SectionMesh;
 use crate::solver::model::statics::StaticProblem;
 use crate::solver::model::track::{RailFrame, RailLayout};
 use crate::solver::model::wheelset::{build_wheelset, MeshControls, WheelsetGeometry, WheelsetMesh};
@@ -136,8 +142,9 @@ pub enum SupportKind {
     Sleeper(Side),
 }
 
-/// A rail as the model holds it: its nodes (global indices, in x order), its
-/// canted frame and the beam axis (centroid line) position at x = 0.
+/// A rail as the model holds it: its beam nodes (global indices, in x order),
+/// its canted frame, the beam axis (centroid line) position at x = 0, and the
+/// solid segment at the wheelset if the scenario has one.
 #[derive(Clone, Debug)]
 pub struct Rail {
     pub side: Side,
@@ -147,6 +154,28 @@ pub struct Rail {
     /// Centroid of the profile in its own (y′, z′) coordinates, where the
     /// beam axis runs (kept for drawing the profile on the axis).
     pub profile_centroid: DVec2,
+    pub solid: Option<SolidSegment>,
+}
+
+/// The part of a rail modelled as a solid: between beam nodes `nodes[gap]`
+/// and `nodes[gap + 1]` there is no beam element; each is joined to the
+/// solid's end face by a distributing coupling.
+#[derive(Clone, Debug)]
+pub struct SolidSegment {
+    pub solid: RailSolid,
+    /// The section mesh it extrudes (the rail's own: it has a node at the contact point).
+    pub section: SectionMesh,
+    /// Global index of the solid's node 0 (its nodes are consecutive, 3 DOFs each).
+    pub first_node: usize,
+    pub gap: usize,
+}
+
+impl Rail {
+    /// The beam elements as pairs of global nodes, in x order (none across the solid).
+    pub fn beam_elements(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let gap = self.solid.as_ref().map(|s| s.gap);
+        self.nodes.windows(2).enumerate().filter(move |&(i, _)| Some(i) != gap).map(|(_, w)| (w[0], w[1]))
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -156,6 +185,8 @@ pub struct ModelCounts {
     pub hex20: usize,
     pub wedge15: usize,
     pub beams: usize,
+    /// Wedges of the solid rail segments (both rails).
+    pub rail_wedge15: usize,
     /// Discrete spring–dampers to ground (sleeper and suspension), one per
     /// node and direction.
     pub ground_springs: usize,
@@ -172,6 +203,9 @@ pub struct Model {
     pub matrices: GlobalMatrices,
     /// DOFs held at zero: the translations of the rail ends (hinged).
     pub fixed_dofs: Vec<usize>,
+    /// The distributing couplings of beam rails to solid segments (six rows
+    /// per joint; each row's first DOF is the beam node's, eliminated).
+    pub couplings: Vec<LinearConstraint>,
     pub contacts: [ContactPair; 2],
     /// The static step, solved at the μ of each solve (the forces belong to
     /// a μ, not to the model).
@@ -198,6 +232,8 @@ pub enum ModelError {
     Beam(#[from] crate::solver::model::elements::beam::BeamError),
     #[error("{0}")]
     Size(#[from] crate::solver::model::size::SizeError),
+    #[error("solid rail section (mesh.rail_section_size): {0}")]
+    SectionMesh(#[from] crate::solver::model::section_mesh::SectionMeshError),
 }
 
 /// The shipped wheelset with the scenario's journal span.
@@ -273,9 +309,11 @@ impl Model {
         // coincides with the wheel's contact point (the wheelset's lateral
         // shift in the curve is in the contact positions).
         let layout = RailLayout::new(scenario);
+        let solid_range = layout.solid_stations(scenario.track.solid_length);
         let rail_angles = rail_normal_angles(scenario);
         let mut rail_models = Vec::new();
         let mut contact_offsets = Vec::new();
+        let mut rail_contact_nodes = Vec::new();
         for side in Side::BOTH {
             let frame = RailFrame::canted(side, scenario.track.rail_cant);
             let a = rail_angles[side.index()];
@@ -283,15 +321,45 @@ impl Model {
             let p = DVec2::new(a.signum() * p.x, p.y);
             let offset = frame.to_global(p - section.centroid);
             let axis_origin = wheel_points[side.index()] - offset;
-            let nodes: Vec<usize> = (0..layout.node_x.len()).map(|i| positions.len() + i).collect();
-            for &x in &layout.node_x {
+            let on_beam = |i: usize| solid_range.is_none_or(|(from, to)| i <= from || i >= to);
+            let mut nodes = Vec::new();
+            for (i, &x) in layout.node_x.iter().enumerate().filter(|&(i, _)| on_beam(i)) {
+                if i == layout.middle_node() {
+                    rail_contact_nodes.push(positions.len());
+                }
+                nodes.push(positions.len());
                 positions.push(axis_origin + DVec3::X * x);
                 part.push(Part::rail(side));
                 first_dof.push(ndof);
                 ndof += 6;
             }
-            contact_offsets.push(offset);
-            rail_models.push(Rail { side, frame, axis_origin, nodes, profile_centroid: section.centroid });
+            let solid = match solid_range {
+                None => {
+                    contact_offsets.push(offset);
+                    None
+                }
+                Some((from, to)) => {
+                    let rail_section = SectionMesh::with_vertices(&profile, scenario.mesh.rail_section_size, &[p])?;
+                    let place = |q: DVec2, x: f64| axis_origin + DVec3::X * x + frame.to_global(q - section.centroid);
+                    let solid = RailSolid::extrude(&rail_section, &layout.node_x[from..=to], place);
+                    let first_node = positions.len();
+                    for &q in &solid.mesh.nodes {
+                        positions.push(q);
+                        part.push(Part::rail(side));
+                        first_dof.push(ndof);
+                        ndof += 3;
+                    }
+                    let contact = rail_section
+                        .nodes
+                        .iter()
+                        .position(|&q| q == p)
+                        .expect("the section mesh has a node at the contact point");
+                    rail_contact_nodes.push(first_node + solid.station(layout.middle_node() - from)[contact]);
+                    contact_offsets.push(DVec3::ZERO);
+                    Some(SolidSegment { solid, section: rail_section, first_node, gap: from })
+                }
+            };
+            rail_models.push(Rail { side, frame, axis_origin, nodes, profile_centroid: section.centroid, solid });
         }
         let rails: [Rail; 2] = rail_models.try_into().expect("one rail per side");
 
@@ -299,36 +367,43 @@ impl Model {
         let mut counts = ModelCounts { nodes: positions.len(), dofs: ndof, ..Default::default() };
         let material = scenario.material;
 
-        assembler.add_solid_mesh(&wheelset.mesh, &material)?;
+        assembler.add_solid_mesh(&wheelset.mesh, 0, &material)?;
         counts.hex20 = wheelset.mesh.hex20.len();
         counts.wedge15 = wheelset.mesh.wedge15.len();
 
         // Rails.
-        let beam_section = BeamSection {
-            area: section.area,
-            i_vertical: section.i_vertical,
-            i_lateral: section.i_lateral,
-            torsion_constant: section.torsion_constant,
-            polar_inertia: section.i_vertical + section.i_lateral,
-            shear_coefficient_vertical: section.shear_coefficient_vertical,
-            shear_coefficient_lateral: section.shear_coefficient_lateral,
-        };
+        let beam_section = BeamSection::from_properties(&section);
         let beam_dofs = |n: usize| -> Vec<usize> { (first_dof[n]..first_dof[n] + 6).collect() };
         let dampers = Dampers::from_scenario(scenario);
         let mut supports = Vec::new();
         let mut fixed_dofs = Vec::new();
+        let mut couplings = Vec::new();
         for rail in &rails {
-            for pair in rail.nodes.windows(2) {
-                let el = timoshenko_element(
-                    positions[pair[0]],
-                    positions[pair[1]],
-                    rail.frame.lateral,
-                    &beam_section,
-                    &material,
-                )?;
-                let dofs: Vec<usize> = pair.iter().flat_map(|&n| beam_dofs(n)).collect();
+            for (a, b) in rail.beam_elements() {
+                let el = timoshenko_element(positions[a], positions[b], rail.frame.lateral, &beam_section, &material)?;
+                let dofs: Vec<usize> = [a, b].iter().flat_map(|&n| beam_dofs(n)).collect();
                 assembler.add_element(&dofs, &el.stiffness, &el.mass);
                 counts.beams += 1;
+            }
+            if let Some(segment) = &rail.solid {
+                assembler.add_solid_mesh(&segment.solid.mesh, first_dof[segment.first_node], &material)?;
+                counts.rail_wedge15 += segment.solid.mesh.wedge15.len();
+                let weights = segment.section.corner_areas();
+                let last = segment.solid.stations.len() - 1;
+                for (station, beam_node) in [(0, rail.nodes[segment.gap]), (last, rail.nodes[segment.gap + 1])] {
+                    let face: Vec<FaceNode> = segment
+                        .solid
+                        .station(station)
+                        .iter()
+                        .zip(&weights)
+                        .filter(|(_, &w)| w > 0.0)
+                        .map(|(&n, &weight)| {
+                            let node = segment.first_node + n;
+                            FaceNode { first_dof: first_dof[node], position: positions[node], weight }
+                        })
+                        .collect();
+                    couplings.extend(distributing_coupling(first_dof[beam_node], positions[beam_node], &face));
+                }
             }
             for end in [rail.nodes[0], *rail.nodes.last().expect("a rail has nodes")] {
                 fixed_dofs.extend((0..3).map(|d| first_dof[end] + d));
@@ -350,12 +425,44 @@ impl Model {
                 (at_foot(-half), 2, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
                 (at_foot(half), 2, sl.k_v / 2.0, 0.5, DamperGroup::SleeperVertical),
             ];
+            let foot_nodes = rail.solid.as_ref().map(|segment| segment.foot_nodes(foot_z));
             for support in &layout.supports {
-                let share = 1.0 / support.nodes.len() as f64;
-                for &i in &support.nodes {
+                let on_solid = solid_range
+                    .is_some_and(|(from, to)| support.x > layout.node_x[from] && support.x < layout.node_x[to]);
+                if let (true, Some(foot)) = (on_solid, &foot_nodes) {
+                    // Under the solid: a spring and a damper at every foot-bottom node on the
+                    // sleeper, equal shares of its totals (the paper's section 2.3).
+                    let on_sleeper: Vec<usize> = foot
+                        .iter()
+                        .copied()
+                        .filter(|&n| (positions[n].x - support.x).abs() <= scenario.track.sleeper_width / 2.0 + 1e-9)
+                        .collect();
+                    let share = 1.0 / on_sleeper.len() as f64;
+                    for &node in &on_sleeper {
+                        for (axis, k, group) in
+                            [(1, sl.k_l, DamperGroup::SleeperLateral), (2, sl.k_v, DamperGroup::SleeperVertical)]
+                        {
+                            supports.push(GroundSupport {
+                                node,
+                                offset: DVec3::ZERO,
+                                axis,
+                                stiffness: k * share,
+                                damping: share * dampers[group],
+                                damping_share: share,
+                                group,
+                                kind: SupportKind::Sleeper(rail.side),
+                            });
+                        }
+                    }
+                    continue;
+                }
+                let beam_nodes: Vec<usize> =
+                    support.nodes.iter().filter_map(|&i| beam_node(&rail.nodes, solid_range, i)).collect();
+                let share = 1.0 / beam_nodes.len() as f64;
+                for &node in &beam_nodes {
                     for &(offset, axis, k, c, group) in &springs {
                         supports.push(GroundSupport {
-                            node: rail.nodes[i],
+                            node,
                             offset,
                             axis,
                             stiffness: k * share,
@@ -395,7 +502,8 @@ impl Model {
         }
         for s in &supports {
             let direction = DVec3::AXES[s.axis];
-            let (dofs, weights): (Vec<usize>, Vec<f64>) = if part[s.node] == Part::Wheelset {
+            let three = first_dof.get(s.node + 1).unwrap_or(&ndof) - first_dof[s.node] == 3;
+            let (dofs, weights): (Vec<usize>, Vec<f64>) = if three {
                 ((first_dof[s.node]..first_dof[s.node] + 3).collect(), direction.to_array().to_vec())
             } else {
                 (beam_dofs(s.node), offset_weights(s.offset, direction).to_vec())
@@ -417,7 +525,7 @@ impl Model {
                 frame: frames[i],
                 point: wheel_points[i],
                 wheel_node: wheelset.contact_nodes[i],
-                rail_node: rails[i].nodes[layout.middle_node()],
+                rail_node: rail_contact_nodes[i],
                 rail_offset: contact_offsets[i],
             }
         });
@@ -431,6 +539,7 @@ impl Model {
             ndof,
             matrices: assembler.finish(dampers),
             fixed_dofs,
+            couplings,
             contacts,
             static_problem,
             supports,
@@ -447,11 +556,19 @@ impl Model {
     pub fn relative_displacement(&self, contact: &ContactPair, d: DVec3) -> LinearConstraint {
         let w = self.first_dof[contact.wheel_node];
         let r = self.first_dof[contact.rail_node];
-        let rail = offset_weights(contact.rail_offset, d);
+        let rail: Vec<f64> = match self.node_dofs(contact.rail_node) {
+            6 => offset_weights(contact.rail_offset, d).to_vec(),
+            _ => d.to_array().to_vec(),
+        };
         LinearConstraint {
-            dofs: (w..w + 3).chain(r..r + 6).collect(),
+            dofs: (w..w + 3).chain(r..r + rail.len()).collect(),
             weights: d.to_array().into_iter().chain(rail.iter().map(|g| -g)).collect(),
         }
+    }
+
+    /// DOFs of node `n`: 3 for a solid node, 6 for a beam node.
+    pub fn node_dofs(&self, n: usize) -> usize {
+        self.first_dof.get(n + 1).unwrap_or(&self.ndof) - self.first_dof[n]
     }
 
     /// The ties of the frictionless system: normal gap zero at each contact.
@@ -463,11 +580,32 @@ impl Model {
     pub fn dof_parts(&self) -> Vec<Part> {
         let mut out = Vec::with_capacity(self.ndof);
         for (n, &p) in self.part.iter().enumerate() {
-            let count = if p == Part::Wheelset { 3 } else { 6 };
-            debug_assert_eq!(self.first_dof[n], out.len());
-            out.extend(std::iter::repeat_n(p, count));
+            out.extend(std::iter::repeat_n(p, self.node_dofs(n)));
         }
         out
+    }
+}
+
+/// The global beam node at layout station `i` of a rail whose beam nodes are
+/// `nodes`, or None where the solid `range` (stations from..=to, the ends
+/// shared) has taken it.
+fn beam_node(nodes: &[usize], range: Option<(usize, usize)>, i: usize) -> Option<usize> {
+    match range {
+        None => Some(nodes[i]),
+        Some((from, _)) if i <= from => Some(nodes[i]),
+        Some((from, to)) if i >= to => Some(nodes[i - (to - from - 1)]),
+        Some(_) => None,
+    }
+}
+
+impl SolidSegment {
+    /// The solid's nodes on the foot bottom (section height `foot_z`), global.
+    pub fn foot_nodes(&self, foot_z: f64) -> Vec<usize> {
+        let tolerance = 1e-9;
+        (0..self.solid.mesh.nodes.len())
+            .filter(|&n| (self.section.nodes[self.solid.section_node[n]].y - foot_z).abs() <= tolerance)
+            .map(|n| self.first_node + n)
+            .collect()
     }
 }
 
@@ -514,5 +652,59 @@ mod tests {
         assert!((gauge - 1.5).abs() < 0.05, "rail centre lines {gauge} m apart");
         let tie = &model.contact_ties()[0];
         assert_eq!(&tie.weights[..3], &model.contacts[0].frame.normal.to_array());
+    }
+
+    /// The curved model with a 0.6 m solid rail segment, checked by hand:
+    /// each rail's contact node is a solid node at the wheel's contact point;
+    /// the sleeper supports keep their totals (60 sleepers × k_V and k_L per
+    /// rail, on foot nodes under the solid, on beam nodes elsewhere); the
+    /// four joints' couplings (six rows each) hold for any rigid motion of
+    /// the track (u = a + θ × (x − c) at every node, θ at beam nodes).
+    #[test]
+    fn a_solid_segment_is_tied_supported_and_coupled() {
+        let s = Scenario::from_toml_str(
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml")),
+            "c",
+            &["track.solid_length=0.6".into(), "mesh.rail_section_size=0.02".into()],
+        )
+        .unwrap();
+        let model = Model::build(&s).unwrap();
+        for contact in &model.contacts {
+            assert_eq!(model.node_dofs(contact.rail_node), 3);
+            assert!((model.positions[contact.rail_node] - contact.point).length() < 1e-9);
+            assert!((model.positions[contact.wheel_node] - contact.point).length() < 1e-9);
+        }
+        for rail in &model.rails {
+            let segment = rail.solid.as_ref().expect("a solid segment");
+            assert_eq!(segment.solid.stations.len(), 13);
+            for (axis, k) in [(1, s.sleeper.k_l), (2, s.sleeper.k_v)] {
+                let total: f64 = model
+                    .supports
+                    .iter()
+                    .filter(|g| g.kind == SupportKind::Sleeper(rail.side) && g.axis == axis)
+                    .map(|g| g.stiffness)
+                    .sum();
+                assert!((total - 60.0 * k).abs() < 1e-6 * total, "axis {axis}: {total}");
+            }
+            let on_solid = model
+                .supports
+                .iter()
+                .filter(|g| g.kind == SupportKind::Sleeper(rail.side) && model.node_dofs(g.node) == 3 && g.axis == 2);
+            assert!(on_solid.count() > 2, "springs on the foot nodes");
+        }
+        assert_eq!(model.couplings.len(), 24);
+        let (a, theta, c) = (DVec3::new(1e-3, -2e-3, 3e-3), DVec3::new(2e-3, 1e-3, -4e-3), DVec3::new(0.3, 0.1, -0.2));
+        let mut u = vec![0.0; model.ndof];
+        for (n, &x) in model.positions.iter().enumerate() {
+            let d = model.first_dof[n];
+            u[d..d + 3].copy_from_slice(&(a + theta.cross(x - c)).to_array());
+            if model.node_dofs(n) == 6 {
+                u[d + 3..d + 6].copy_from_slice(&theta.to_array());
+            }
+        }
+        for row in &model.couplings {
+            let residual: f64 = row.dofs.iter().zip(&row.weights).map(|(&d, &w)| w * u[d]).sum();
+            assert!(residual.abs() < 1e-12, "{residual}");
+        }
     }
 }

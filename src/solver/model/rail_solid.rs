@@ -17,6 +17,8 @@ pub struct RailSolid {
     pub stations: Vec<f64>,
     /// Per station, the node of each section node.
     station_nodes: Vec<Vec<usize>>,
+    /// The section node of each node.
+    pub section_node: Vec<usize>,
 }
 
 impl RailSolid {
@@ -35,7 +37,9 @@ impl RailSolid {
             })
             .collect();
         let corners = corner_slot.iter().flatten().count();
+        let corner_nodes: Vec<usize> = (0..section.nodes.len()).filter(|&i| section.is_corner[i]).collect();
         let mut nodes = Vec::new();
+        let mut section_node = Vec::new();
         let mut station_nodes: Vec<Vec<usize>> = Vec::with_capacity(stations.len());
         let mut middle_nodes: Vec<Vec<usize>> = Vec::with_capacity(stations.len().saturating_sub(1));
         for (k, &x) in stations.iter().enumerate() {
@@ -46,9 +50,11 @@ impl RailSolid {
                     section.nodes.iter().zip(&section.is_corner).filter(|(_, &c)| c).map(|(&p, _)| place(p, xm)),
                 );
                 middle_nodes.push((first..first + corners).collect());
+                section_node.extend(&corner_nodes);
             }
             let first = nodes.len();
             nodes.extend(section.nodes.iter().map(|&p| place(p, x)));
+            section_node.extend(0..section.nodes.len());
             station_nodes.push((first..first + section.nodes.len()).collect());
         }
         let mut wedge15 = Vec::with_capacity(section.triangles.len() * middle_nodes.len());
@@ -75,7 +81,12 @@ impl RailSolid {
                 ]);
             }
         }
-        RailSolid { mesh: SolidMesh { nodes, hex20: Vec::new(), wedge15 }, stations: stations.to_vec(), station_nodes }
+        RailSolid {
+            mesh: SolidMesh { nodes, hex20: Vec::new(), wedge15 },
+            stations: stations.to_vec(),
+            station_nodes,
+            section_node,
+        }
     }
 
     /// The nodes of station `k`, by section node.
@@ -119,7 +130,7 @@ mod tests {
         let material = Material::default();
         let ndof = 3 * rail.mesh.nodes.len();
         let mut assembler = Assembler::new(ndof);
-        assembler.add_solid_mesh(&rail.mesh, &material).unwrap();
+        assembler.add_solid_mesh(&rail.mesh, 0, &material).unwrap();
         let matrices = assembler.finish(Dampers::NONE);
         let mut fixed: Vec<usize> =
             [0, layers].iter().flat_map(|&k| rail.station(k).iter().flat_map(|&n| [3 * n + 1, 3 * n + 2])).collect();

@@ -45,6 +45,8 @@ pub enum SectionMeshError {
     NotSymmetric(String),
     #[error("the section triangulation failed: {0}")]
     Triangulation(String),
+    #[error("the point ({y}, {z}) m to be a section node is not on the outline")]
+    OffOutline { y: f64, z: f64 },
     #[error("section triangle {triangle} is distorted (Jacobian {determinant:e} at a sampling point)")]
     Distorted { triangle: usize, determinant: f64 },
 }
@@ -113,16 +115,26 @@ pub struct SectionPoint {
 impl SectionMesh {
     /// Meshes `profile` to about `size` (m) edge length.
     pub fn new(profile: &RailProfile, size: f64) -> Result<Self, SectionMeshError> {
+        Self::with_vertices(profile, size, &[])
+    }
+
+    /// Meshes `profile` with a node at each of the outline points `required`
+    /// (and at their mirror images): where a contact is tied.
+    pub fn with_vertices(profile: &RailProfile, size: f64, required: &[DVec2]) -> Result<Self, SectionMeshError> {
         if !(size.is_finite() && size > 0.0) {
             return Err(SectionMeshError::InvalidSize(size));
         }
-        let half = right_half(profile.outline())?;
+        let mut half = right_half(profile.outline())?;
+        let mut pinned = Vec::new();
+        for &p in required {
+            pinned.push(insert_on_outline(&mut half, DVec2::new(p.x.abs(), p.y))?);
+        }
         let area = polygon_area(&half);
         let triangles = (4.0 * area / (3f64.sqrt() * size * size)).ceil() as usize * 2;
         if triangles > MAX_SECTION_TRIANGLES {
             return Err(SectionMeshError::TooFine { size, triangles });
         }
-        let (boundary, mids) = resample(&half, size);
+        let (boundary, mids) = resample(&half, size, &pinned);
         let (nodes, corners) = triangulate(&boundary, size)?;
         let mesh = quadratic_half(nodes, corners, &mids);
         let mesh = mirrored(mesh, size);
@@ -152,6 +164,20 @@ impl SectionMesh {
     /// ∫ f dA over the mesh.
     pub fn integrate(&self, f: impl Fn(DVec2) -> f64) -> f64 {
         (0..self.triangles.len()).flat_map(|t| self.points(t)).map(|p| p.weight * f(p.position)).sum()
+    }
+
+    /// Each corner node's tributary area (a third of each triangle it is a
+    /// corner of, by the triangle's exact area), zero for mid-side nodes: the
+    /// weights of a distributing coupling over the corners alone.
+    pub fn corner_areas(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.nodes.len()];
+        for t in 0..self.triangles.len() {
+            let area: f64 = self.points(t).map(|p| p.weight).sum();
+            for &n in &self.triangles[t][..3] {
+                out[n] += area / 3.0;
+            }
+        }
+        out
     }
 
     /// Nodes of the outer boundary: those on an edge that one triangle only has.
@@ -213,16 +239,41 @@ fn right_half(outline: &[DVec2]) -> Result<Vec<DVec2>, SectionMeshError> {
     Ok(right)
 }
 
+/// Puts `p` into the half outline as a vertex (it must lie on one of its
+/// segments; on a vertex, that vertex is it) and returns it.
+fn insert_on_outline(half: &mut Vec<DVec2>, p: DVec2) -> Result<DVec2, SectionMeshError> {
+    let tolerance = 1e-9;
+    let nearest = half
+        .windows(2)
+        .enumerate()
+        .map(|(k, w)| {
+            let d = w[1] - w[0];
+            let t = ((p - w[0]).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+            (k, t, (w[0] + t * d).distance(p))
+        })
+        .min_by(|a, b| a.2.total_cmp(&b.2));
+    match nearest {
+        Some((k, t, distance)) if distance <= tolerance => {
+            if t > 1e-9 && t < 1.0 - 1e-9 {
+                half.insert(k + 1, p);
+            }
+            Ok(p)
+        }
+        _ => Err(SectionMeshError::OffOutline { y: p.x, z: p.y }),
+    }
+}
+
 fn polygon_area(points: &[DVec2]) -> f64 {
     let n = points.len();
     (0..n).map(|k| points[k].perp_dot(points[(k + 1) % n])).sum::<f64>() / 2.0
 }
 
 /// The closed half-section boundary (the outline half, then the centre line
-/// down from the crown), resampled evenly between corners at spacing ≤ `size`:
+/// down from the crown), resampled evenly between corners (and the `pinned`
+/// outline vertices, kept) at spacing ≤ `size`:
 /// the vertices in order, and for each boundary edge (vertex k to k + 1) the
 /// point half-way along the outline.
-fn resample(half: &[DVec2], size: f64) -> (Vec<DVec2>, Vec<DVec2>) {
+fn resample(half: &[DVec2], size: f64, pinned: &[DVec2]) -> (Vec<DVec2>, Vec<DVec2>) {
     // The closed loop: half-outline, then the centre line back to its start.
     let mut loop_points = half.to_vec();
     let (top, bottom) = (half[half.len() - 1], half[0]);
@@ -233,8 +284,10 @@ fn resample(half: &[DVec2], size: f64) -> (Vec<DVec2>, Vec<DVec2>) {
         let (a, b, c) = (loop_points[(i + n - 1) % n], loop_points[i], loop_points[(i + 1) % n]);
         (b - a).angle_to(c - b).abs()
     };
-    // Corners: the centre line's two ends and every sharp turn.
-    let corners: Vec<usize> = (0..n).filter(|&i| i == 0 || i == half.len() - 1 || turn(i) > CORNER_TURN).collect();
+    // Corners: the centre line's two ends, every sharp turn and the pinned points.
+    let corners: Vec<usize> = (0..n)
+        .filter(|&i| i == 0 || i == half.len() - 1 || turn(i) > CORNER_TURN || pinned.contains(&loop_points[i]))
+        .collect();
     let (mut vertices, mut mids) = (Vec::new(), Vec::new());
     for (c, &from) in corners.iter().enumerate() {
         let to = corners[(c + 1) % corners.len()];
@@ -458,6 +511,19 @@ mod tests {
         let mesh = SectionMesh::new(&RailProfile::from_outline("box", outline).unwrap(), 0.01).unwrap();
         assert!((mesh.integrate(|_| 1.0) - b * h).abs() < 1e-15);
         assert!((mesh.integrate(|p| p.x * p.x) - h * b.powi(3) / 12.0).abs() < 1e-18);
+    }
+
+    /// A required head point becomes a node, on both sides.
+    #[test]
+    fn a_required_outline_point_is_a_node() {
+        let profile = RailProfile::chn60().unwrap();
+        let (p, _) = profile.head_contact_point(0.6).unwrap();
+        let mesh = SectionMesh::with_vertices(&profile, 0.012, &[p]).unwrap();
+        for q in [p, DVec2::new(-p.x, p.y)] {
+            assert!(mesh.nodes.iter().zip(&mesh.is_corner).any(|(n, &c)| c && n.distance(q) < 1e-15), "{q}");
+        }
+        let off = SectionMesh::with_vertices(&profile, 0.012, &[DVec2::new(0.0, 0.1)]).unwrap_err();
+        assert!(matches!(off, SectionMeshError::OffOutline { .. }), "{off}");
     }
 
     #[test]

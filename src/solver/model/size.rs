@@ -38,6 +38,13 @@ const DENSE_MODES: f64 = 1036.0;
 /// DOFs × modes, a Lanczos run's order of work.
 const NORMAL_MODE_SECONDS: f64 = 7.0;
 const DOFS: f64 = 37773.0;
+/// Nodes per metre of one solid rail segment at 12 mm section elements and
+/// 50 mm stations (the curved model with `track.solid_length` = 0.6: 30 208
+/// nodes more for the two rails, 11 beam nodes each fewer); they scale as the
+/// inverse square of the section size and the inverse station spacing.
+const SOLID_NODES_PER_METRE: f64 = 25_190.0;
+const SOLID_SECTION: f64 = 0.012;
+const SOLID_STATION: f64 = 0.05;
 /// Stored matrix entries per DOF (K, M, C together, upper and lower), and
 /// bytes per entry while they are assembled (triplet plus compressed).
 const ENTRIES_PER_DOF: f64 = 3.0 * 120.0;
@@ -100,14 +107,19 @@ impl ModelSize {
         let wheel_nodes = WHEEL_NODES
             * (mesh.wheel_circumferential_divisions as f64 / WHEEL_DIVISIONS)
             * (WHEEL_ELEMENT / mesh.wheel_element_size).powi(2);
-        let dofs = 6.0 * rail_nodes + 3.0 * wheel_nodes;
+        let solid_nodes = 2.0
+            * SOLID_NODES_PER_METRE
+            * track.solid_length
+            * (SOLID_SECTION / mesh.rail_section_size).powi(2)
+            * (SOLID_STATION / mesh.rail_element_length);
+        let dofs = 6.0 * rail_nodes + 3.0 * wheel_nodes + 3.0 * solid_nodes;
         let bending = (track.rail_length / RAIL_LENGTH) * (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt();
         let normal_modes = (MODES * bending).min(dofs);
         let k = normal_modes;
         let memory =
             dofs * ENTRIES_PER_DOF * BYTES_PER_ENTRY + 8.0 * (6.0 * rail_nodes) * k + DENSE_BYTES_PER_K2 * k * k;
         ModelSize {
-            nodes: rail_nodes + wheel_nodes,
+            nodes: rail_nodes + wheel_nodes + solid_nodes,
             dofs,
             normal_modes,
             memory,
@@ -155,6 +167,12 @@ impl ModelSize {
             ("analysis.cutoff_hz", (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt()),
             ("mesh.wheel_circumferential_divisions", mesh.wheel_circumferential_divisions as f64 / WHEEL_DIVISIONS),
             ("mesh.wheel_element_size", (WHEEL_ELEMENT / mesh.wheel_element_size).powi(2)),
+            // The solid rail's DOFs against the whole reference model's.
+            ("track.solid_length", 3.0 * 2.0 * SOLID_NODES_PER_METRE * track.solid_length / DOFS),
+            (
+                "mesh.rail_section_size",
+                if track.solid_length > 0.0 { (SOLID_SECTION / mesh.rail_section_size).powi(2) } else { 0.0 },
+            ),
         ];
         factors.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("track.rail_length", |f| f.0)
     }
@@ -187,6 +205,19 @@ mod tests {
             assert!((estimate / measured - 1.0).abs() < 0.15, "{estimate} vs {measured}");
         }
         assert!(size.check(&scenario(&[]), Some(4e9)).is_ok(), "{size:?}");
+        // With the solid rail: the measured 41 357 nodes, 128 331 DOFs at 0.6 m.
+        let solid = ModelSize::estimate(&scenario(&["track.solid_length=0.6"]));
+        for (estimate, measured) in [(solid.nodes, 41357.0), (solid.dofs, 128331.0)] {
+            assert!((estimate / measured - 1.0).abs() < 0.15, "{estimate} vs {measured}");
+        }
+    }
+
+    /// A section mesh far too fine for the solid rail is refused by its key.
+    #[test]
+    fn a_too_fine_solid_rail_section_is_refused_naming_its_key() {
+        let s = scenario(&["track.solid_length=1.2", "mesh.rail_section_size=0.0005"]);
+        let error = ModelSize::estimate(&s).check(&s, Some(16e9)).unwrap_err().to_string();
+        assert!(error.contains("mesh.rail_section_size"), "{error}");
     }
 
     /// The reviewer's cases: each refused before anything is built, naming
@@ -198,6 +229,7 @@ mod tests {
             ("mesh.rail_element_length=1e-9", "mesh.rail_element_length"),
             ("analysis.cutoff_hz=1e7", "analysis.cutoff_hz"),
             ("mesh.wheel_circumferential_divisions=4000", "mesh.wheel_circumferential_divisions"),
+            ("track.solid_length=30", "track.solid_length"),
         ] {
             let s = scenario(&[set]);
             // With memory to spare the DOF and mode limits still refuse them.

@@ -91,6 +91,18 @@ impl RailLayout {
     pub fn middle_node(&self) -> usize {
         self.node_x.len() / 2
     }
+
+    /// The stations (first and last index) of a solid segment of `length`
+    /// centred at x = 0: those within ±length/2, or None for 0 (beams only).
+    pub fn solid_stations(&self, length: f64) -> Option<(usize, usize)> {
+        if !(length > 0.0) {
+            return None;
+        }
+        let tolerance = 1e-9 * self.node_x.len() as f64;
+        let from = self.node_x.partition_point(|&x| x < -length / 2.0 - tolerance);
+        let to = self.node_x.partition_point(|&x| x <= length / 2.0 + tolerance) - 1;
+        (to > from).then_some((from, to))
+    }
 }
 
 #[cfg(test)]

@@ -97,7 +97,7 @@ fn free_wheelset_frequencies(controls: &crate::solver::model::wheelset::MeshCont
         .map(|s| geometry.contact_point(s, [36.41f64, 1.52][s.index()].to_radians()).unwrap().y);
     let wheelset = build_wheelset(&geometry, controls, contacts).unwrap();
     let mut assembler = Assembler::new(3 * wheelset.mesh.nodes.len());
-    assembler.add_solid_mesh(&wheelset.mesh, &Material::default()).unwrap();
+    assembler.add_solid_mesh(&wheelset.mesh, 0, &Material::default()).unwrap();
     let matrices = assembler.finish(crate::solver::model::assembly::Dampers::NONE);
     let tau = 2.0 * std::f64::consts::PI;
     let mut cutoff_hz = 800.0;

@@ -103,6 +103,10 @@ pub struct Track {
     /// model is mirror-symmetric about the contact plane; sleeper_spacing / 2:
     /// over a sleeper). The paper does not say.
     pub wheel_offset: f64,
+    /// Length of rail modelled as a solid (quadratic wedges of the profile)
+    /// centred at the wheelset, m; beams on both sides, joined by distributing
+    /// couplings. 0: beams only.
+    pub solid_length: f64,
 }
 
 /// One sleeper support, per rail: totals spread over the rail nodes that sit
@@ -173,6 +177,9 @@ pub struct MeshSizes {
     pub wheel_circumferential_divisions: usize,
     /// Target element size in the wheelset's section, m.
     pub wheel_element_size: f64,
+    /// Target element size of the solid rail's cross-section mesh, m (used
+    /// when `track.solid_length` > 0).
+    pub rail_section_size: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -273,6 +280,7 @@ impl Scenario {
             ("material.density", self.material.density),
             ("mesh.rail_element_length", self.mesh.rail_element_length),
             ("mesh.wheel_element_size", self.mesh.wheel_element_size),
+            ("mesh.rail_section_size", self.mesh.rail_section_size),
             ("analysis.cutoff_hz", self.analysis.cutoff_hz),
         ];
         let non_negative = [
@@ -283,6 +291,7 @@ impl Scenario {
             ("suspension.c_lateral", self.suspension.c_lateral),
             ("suspension.c_longitudinal", self.suspension.c_longitudinal),
             ("track.rail_cant", self.track.rail_cant),
+            ("track.solid_length", self.track.solid_length),
             ("sleeper.c_v", self.sleeper.c_v),
             ("sleeper.c_l", self.sleeper.c_l),
         ];
@@ -395,6 +404,27 @@ impl Scenario {
                     "must lie within half a sleeper bay, |offset| <= `track.sleeper_spacing`/2 = {} m, got {}",
                     shown(self.track.sleeper_spacing / 2.0),
                     shown(self.track.wheel_offset)
+                ),
+            );
+        }
+        let solid = self.track.solid_length;
+        if solid > 0.0 && solid < 2.0 * self.mesh.rail_element_length {
+            return field(
+                "track.solid_length",
+                format!(
+                    "must be 0 (beams only) or span at least two rail elements, 2 x `mesh.rail_element_length` = {} m, got {}",
+                    shown(2.0 * self.mesh.rail_element_length),
+                    shown(solid)
+                ),
+            );
+        }
+        if solid > self.track.rail_length - 2.0 * spacing {
+            return field(
+                "track.solid_length",
+                format!(
+                    "must leave a sleeper bay of beam rail at each end, at most `track.rail_length` - 2 x `track.sleeper_spacing` = {} m, got {}",
+                    shown(self.track.rail_length - 2.0 * spacing),
+                    shown(solid)
                 ),
             );
         }

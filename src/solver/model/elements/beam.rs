@@ -57,6 +57,22 @@ pub struct BeamSection {
     pub shear_coefficient_lateral: f64,
 }
 
+impl BeamSection {
+    /// The beam section of a rail profile's properties (torsional inertia
+    /// about the centroid).
+    pub fn from_properties(p: &crate::solver::model::section::SectionProperties) -> BeamSection {
+        BeamSection {
+            area: p.area,
+            i_vertical: p.i_vertical,
+            i_lateral: p.i_lateral,
+            torsion_constant: p.torsion_constant,
+            polar_inertia: p.i_vertical + p.i_lateral,
+            shear_coefficient_vertical: p.shear_coefficient_vertical,
+            shear_coefficient_lateral: p.shear_coefficient_lateral,
+        }
+    }
+}
+
 /// Element matrices in global axes, 12 × 12, DOFs (ux, uy, uz, rx, ry, rz) of
 /// node a then node b.
 #[derive(Clone, Debug)]
