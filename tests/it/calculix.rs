@@ -158,3 +158,109 @@ fn export_inp_to_an_unwritable_path_fails_in_one_line() {
     assert!(stderr.contains("cannot write /nonexistent-dir/model.inp"), "{stderr}");
     assert!(!Path::new("/nonexistent-dir").exists());
 }
+
+/// The solid rail: the CHN60 section mesh extruded over 0.6 m (what
+/// `track.solid_length` builds), simply supported (end planes held in their
+/// own plane, the mid-span plane axially), solved by ccx from a deck of the
+/// same nodes and C3D15 elements and by railmodes' assembly and eigen
+/// solver; the lowest modes agree within 0.5 % (measured: 4.3e-5 at most).
+#[test]
+fn ccx_frequencies_of_a_simply_supported_solid_rail_agree_with_railmodes() {
+    use glam::DVec3;
+    use railmodes::solver::model::assembly::{Assembler, Dampers};
+    use railmodes::solver::model::constraints::DofReduction;
+    use railmodes::solver::model::rail_solid::RailSolid;
+    use railmodes::solver::model::section::RailProfile;
+    use railmodes::solver::model::section_mesh::SectionMesh;
+    use railmodes::solver::scenario::material::Material;
+    use std::fmt::Write as _;
+
+    const MODES: usize = 8;
+    let (span, layers) = (0.6, 16);
+    let profile = RailProfile::chn60().unwrap();
+    let section = SectionMesh::new(&profile, 0.012).unwrap();
+    let stations: Vec<f64> = (0..=layers).map(|k| span * k as f64 / layers as f64).collect();
+    let rail = RailSolid::extrude(&section, &stations, |p, x| DVec3::new(x, p.x, p.y));
+    let material = Material::default();
+    let mut held: Vec<(usize, usize)> =
+        [0, layers].iter().flat_map(|&k| rail.station(k).iter().flat_map(|&n| [(n, 1), (n, 2)])).collect();
+    held.extend(rail.station(layers / 2).iter().map(|&n| (n, 0)));
+
+    // railmodes
+    let ndof = 3 * rail.mesh.nodes.len();
+    let mut assembler = Assembler::new(ndof);
+    assembler.add_solid_mesh(&rail.mesh, 0, &material).unwrap();
+    let matrices = assembler.finish(Dampers::NONE);
+    let fixed: Vec<usize> = held.iter().map(|&(n, d)| 3 * n + d).collect();
+    let reduction = DofReduction::new(ndof, &fixed, &[], |_| false).unwrap();
+    let (k, m) = (reduction.reduce(&matrices.stiffness), reduction.reduce(&matrices.mass));
+    let mut lambda_max = (2.0 * std::f64::consts::PI * 1000.0f64).powi(2);
+    while count_below(&k, &m, lambda_max).unwrap() < MODES {
+        lambda_max *= 1.5;
+    }
+    let ours = modes_below(&k, &m, lambda_max, &LanczosOptions::default()).unwrap().eigenvalues;
+
+    // ccx
+    let dir = work_dir("solid-rail");
+    let mut deck = String::from("*HEADING\nrailmodes solid rail, simply supported\n*NODE, NSET=ALL\n");
+    for (i, p) in rail.mesh.nodes.iter().enumerate() {
+        // ccx reads a number of at most 20 characters.
+        writeln!(deck, "{}, {:.13e}, {:.13e}, {:.13e}", i + 1, p.x, p.y, p.z).unwrap();
+    }
+    deck.push_str("*ELEMENT, TYPE=C3D15, ELSET=RAIL\n");
+    for (e, nodes) in rail.mesh.wedge15.iter().enumerate() {
+        let ids: Vec<String> = nodes.iter().map(|n| (n + 1).to_string()).collect();
+        // ccx reads at most 16 entries per line: continue on the next.
+        writeln!(deck, "{}, {},\n{}", e + 1, ids[..10].join(", "), ids[10..].join(", ")).unwrap();
+    }
+    writeln!(
+        deck,
+        "*MATERIAL, NAME=STEEL\n*ELASTIC\n{:e}, {}\n*DENSITY\n{}\n*SOLID SECTION, ELSET=RAIL, MATERIAL=STEEL\n*BOUNDARY",
+        material.youngs_modulus, material.poisson_ratio, material.density
+    )
+    .unwrap();
+    for &(n, d) in &held {
+        writeln!(deck, "{}, {}, {}", n + 1, d + 1, d + 1).unwrap();
+    }
+    writeln!(deck, "*STEP\n*FREQUENCY\n{MODES}\n*END STEP").unwrap();
+    std::fs::write(dir.join("rail.inp"), deck).unwrap();
+    let ccx = Command::new("ccx").arg("-i").arg("rail").current_dir(&dir).output().expect("ccx on the PATH");
+    let log = String::from_utf8_lossy(&ccx.stdout);
+    assert!(ccx.status.success(), "ccx failed ({}), in {}:\n{log}", ccx.status, dir.display());
+    let theirs = ccx_eigenvalues(&dir.join("rail.dat"));
+    assert!(theirs.len() >= MODES, "ccx returned {} modes:\n{log}", theirs.len());
+    println!("{:>5} {:>12} {:>12} {:>10}", "mode", "railmodes Hz", "ccx Hz", "rel. diff");
+    let mut worst: f64 = 0.0;
+    for i in 0..MODES {
+        let (a, b) = (hz(ours[i]), hz(theirs[i]));
+        worst = worst.max(((b - a) / a).abs());
+        println!("{:>5} {a:>12.3} {b:>12.3} {:>10.2e}", i + 1, (b - a) / a);
+    }
+    assert!(worst < 0.005, "ccx and railmodes differ by {worst:.3e} (files in {})", dir.display());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The deck cannot hold the solid rail's couplings yet: a one-line refusal
+/// naming the key, and no file.
+#[test]
+fn export_inp_of_a_solid_rail_model_is_refused_in_one_line() {
+    let dir = work_dir("solid-refused");
+    let deck = dir.join("model.inp");
+    let out = railmodes(&[
+        "export-inp",
+        "--scenario",
+        SCENARIO,
+        "--set",
+        "track.solid_length=0.3",
+        "--set",
+        "mesh.rail_section_size=0.03",
+        "--out",
+        deck.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("track.solid_length"), "{stderr}");
+    assert!(!deck.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
