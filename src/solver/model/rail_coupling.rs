@@ -23,7 +23,7 @@ pub struct FaceNode {
 
 /// The six constraints q_j − (A⁻¹ Σ_i w_i B_iᵀ u_i)_j = 0 that make the beam
 /// node (first DOF `beam_dof`, translations then rotations, at `centre`) the
-/// rigid fit of the face: u_i ≈ u + θ × r_i = B_i q with B_i = [I, −[r_i]×],
+/// rigid fit of the face: u_i ≈ u + θ × r_i = B_i q with B_i = (I, −(r_i×)),
 /// r_i = x_i − centre, A = Σ w_i B_iᵀ B_i. The beam DOF is each row's largest
 /// weight (1), so the tie elimination takes it as the slave.
 pub fn distributing_coupling(beam_dof: usize, centre: DVec3, face: &[FaceNode]) -> Vec<LinearConstraint> {
