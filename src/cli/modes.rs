@@ -141,8 +141,12 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
 pub(super) fn print_model(model: &Model) {
     let c = &model.counts;
     say!("scenario {}", model.scenario.name);
+    let solid = match c.rail_wedge15 {
+        0 => String::new(),
+        n => format!(" + {n} wedge15 (solid rails, {} m)", model.scenario.track.solid_length),
+    };
     say!(
-        "model: {} nodes, {} DOFs; elements: {} hex20 + {} wedge15 (wheelset), {} Timoshenko beams (rails), {} spring-dampers to ground",
+        "model: {} nodes, {} DOFs; elements: {} hex20 + {} wedge15 (wheelset), {} Timoshenko beams (rails){solid}, {} spring-dampers to ground",
         c.nodes, c.dofs, c.hex20, c.wedge15, c.beams, c.ground_springs
     );
     for contact in &model.contacts {

@@ -8,7 +8,8 @@
 //! and 30 mm elements, 1030 normal modes below 2400 Hz on 36 m rails, the
 //! dense QR of the damped companion form 2.76 s at k = 1036): rail nodes by
 //! length over element length, wheelset nodes by divisions and the square of
-//! the element size, normal modes by the rails' bending wavenumber (∝ L √f),
+//! the element size, normal modes by the rails' bending wavenumber
+//! (∝ L √f (ρ/E)^¼),
 //! capped by the DOFs. The dense k × k and 2k × 2k matrices of the complex
 //! step then dominate memory and time as k grows.
 
@@ -53,12 +54,28 @@ const BYTES_PER_ENTRY: f64 = 32.0;
 /// the 2k companion form, its complex Schur vectors.
 const DENSE_BYTES_PER_K2: f64 = 3.0 * 8.0 + 4.0 * 8.0 + 4.0 * 16.0 * 2.0;
 
+/// The reference model's material (steel, the paper's).
+const YOUNGS_MODULUS: f64 = 2.1e11;
+const DENSITY: f64 = 7800.0;
+
+/// How the material scales a bending wavenumber at a given frequency against
+/// the reference steel's: (ρ/E)^(1/4). A modulus of 1e-300 Pa puts every mode
+/// below any cutoff.
+fn material_wavenumber(scenario: &Scenario) -> f64 {
+    let m = &scenario.material;
+    ((m.density / DENSITY) * (YOUNGS_MODULUS / m.youngs_modulus)).powf(0.25)
+}
+
 /// The estimated size and cost of a scenario's analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelSize {
     pub nodes: f64,
     pub dofs: f64,
     pub normal_modes: f64,
+    /// The estimate before it is capped by the DOFs: above half of them the
+    /// cutoff is beyond what the mesh resolves (every mode below it, a
+    /// modulus or density off by orders of magnitude).
+    pub unresolved_modes: f64,
     /// Peak memory, bytes.
     pub memory: f64,
     /// The damped complex step's dense QR, seconds.
@@ -85,6 +102,11 @@ pub enum SizeError {
         round(.size.normal_modes), MODE_LIMIT, .size.dense_seconds
     )]
     Modes { size: ModelSize, key: &'static str },
+    #[error(
+        "about {} normal modes would lie below the cutoff, more than half of the model's {} DOFs: the mesh cannot resolve them (check the units of {key}), or allow it with --force",
+        round(.size.unresolved_modes), round(.size.dofs)
+    )]
+    Unresolved { size: ModelSize, key: &'static str },
 }
 
 /// A count or size as a reader takes it in: whole below a million (one
@@ -113,8 +135,11 @@ impl ModelSize {
             * (SOLID_SECTION / mesh.rail_section_size).powi(2)
             * (SOLID_STATION / mesh.rail_element_length);
         let dofs = 6.0 * rail_nodes + 3.0 * wheel_nodes + 3.0 * solid_nodes;
-        let bending = (track.rail_length / RAIL_LENGTH) * (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt();
-        let normal_modes = (MODES * bending).min(dofs);
+        let bending = (track.rail_length / RAIL_LENGTH)
+            * (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt()
+            * material_wavenumber(scenario);
+        let unresolved_modes = MODES * bending;
+        let normal_modes = unresolved_modes.min(dofs);
         let k = normal_modes;
         let memory =
             dofs * ENTRIES_PER_DOF * BYTES_PER_ENTRY + 8.0 * (6.0 * rail_nodes) * k + DENSE_BYTES_PER_K2 * k * k;
@@ -122,6 +147,7 @@ impl ModelSize {
             nodes: rail_nodes + wheel_nodes + solid_nodes,
             dofs,
             normal_modes,
+            unresolved_modes,
             memory,
             dense_seconds: DENSE_SECONDS * (k / DENSE_MODES).powi(3),
             normal_mode_seconds: NORMAL_MODE_SECONDS * (dofs / DOFS) * (k / MODES),
@@ -155,6 +181,9 @@ impl ModelSize {
         if !(self.normal_modes <= MODE_LIMIT) {
             return Err(SizeError::Modes { size: *self, key });
         }
+        if !(self.unresolved_modes <= 0.5 * self.dofs) {
+            return Err(SizeError::Unresolved { size: *self, key });
+        }
         Ok(())
     }
 
@@ -167,6 +196,8 @@ impl ModelSize {
             ("analysis.cutoff_hz", (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt()),
             ("mesh.wheel_circumferential_divisions", mesh.wheel_circumferential_divisions as f64 / WHEEL_DIVISIONS),
             ("mesh.wheel_element_size", (WHEEL_ELEMENT / mesh.wheel_element_size).powi(2)),
+            ("material.youngs_modulus", (YOUNGS_MODULUS / scenario.material.youngs_modulus).powf(0.25)),
+            ("material.density", (scenario.material.density / DENSITY).powf(0.25)),
             // The solid rail's DOFs against the whole reference model's.
             ("track.solid_length", 3.0 * 2.0 * SOLID_NODES_PER_METRE * track.solid_length / DOFS),
             (
@@ -230,6 +261,7 @@ mod tests {
             ("analysis.cutoff_hz=1e7", "analysis.cutoff_hz"),
             ("mesh.wheel_circumferential_divisions=4000", "mesh.wheel_circumferential_divisions"),
             ("track.solid_length=30", "track.solid_length"),
+            ("material.youngs_modulus=1e-300", "material.youngs_modulus"),
         ] {
             let s = scenario(&[set]);
             // With memory to spare the DOF and mode limits still refuse them.
