@@ -135,6 +135,25 @@ pub struct GroundSupport {
     pub kind: SupportKind,
 }
 
+impl GroundSupport {
+    /// A spring of `stiffness` carrying `damping_share` of its group's
+    /// damper, at the scenario's coefficients `dampers`.
+    #[allow(clippy::too_many_arguments)]
+    fn shared(
+        node: usize,
+        offset: DVec3,
+        axis: usize,
+        stiffness: f64,
+        damping_share: f64,
+        group: DamperGroup,
+        kind: SupportKind,
+        dampers: &Dampers,
+    ) -> GroundSupport {
+        let damping = damping_share * dampers[group];
+        GroundSupport { node, offset, axis, stiffness, damping, damping_share, group, kind }
+    }
+}
+
 /// Which support a ground spring belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SupportKind {
@@ -442,16 +461,17 @@ impl Model {
                         for (axis, k, group) in
                             [(1, sl.k_l, DamperGroup::SleeperLateral), (2, sl.k_v, DamperGroup::SleeperVertical)]
                         {
-                            supports.push(GroundSupport {
+                            let kind = SupportKind::Sleeper(rail.side);
+                            supports.push(GroundSupport::shared(
                                 node,
-                                offset: DVec3::ZERO,
+                                DVec3::ZERO,
                                 axis,
-                                stiffness: k * share,
-                                damping: share * dampers[group],
-                                damping_share: share,
+                                k * share,
+                                share,
                                 group,
-                                kind: SupportKind::Sleeper(rail.side),
-                            });
+                                kind,
+                                &dampers,
+                            ));
                         }
                     }
                     continue;
@@ -461,16 +481,17 @@ impl Model {
                 let share = 1.0 / beam_nodes.len() as f64;
                 for &node in &beam_nodes {
                     for &(offset, axis, k, c, group) in &springs {
-                        supports.push(GroundSupport {
+                        let kind = SupportKind::Sleeper(rail.side);
+                        supports.push(GroundSupport::shared(
                             node,
                             offset,
                             axis,
-                            stiffness: k * share,
-                            damping: c * share * dampers[group],
-                            damping_share: c * share,
+                            k * share,
+                            c * share,
                             group,
-                            kind: SupportKind::Sleeper(rail.side),
-                        });
+                            kind,
+                            &dampers,
+                        ));
                     }
                 }
             }
@@ -487,16 +508,17 @@ impl Model {
                     (1, su.k_lateral, DamperGroup::SuspensionLateral),
                     (2, su.k_vertical, DamperGroup::SuspensionVertical),
                 ] {
-                    supports.push(GroundSupport {
+                    let kind = SupportKind::Suspension;
+                    supports.push(GroundSupport::shared(
                         node,
-                        offset: DVec3::ZERO,
+                        DVec3::ZERO,
                         axis,
-                        stiffness: k * share,
-                        damping: share * dampers[group],
-                        damping_share: share,
+                        k * share,
+                        share,
                         group,
-                        kind: SupportKind::Suspension,
-                    });
+                        kind,
+                        &dampers,
+                    ));
                 }
             }
         }

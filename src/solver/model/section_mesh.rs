@@ -180,27 +180,6 @@ impl SectionMesh {
         out
     }
 
-    /// Nodes of the outer boundary: those on an edge that one triangle only has.
-    pub fn boundary_nodes(&self) -> Vec<usize> {
-        let mut count: HashMap<(usize, usize), usize> = HashMap::new();
-        for t in &self.triangles {
-            for (a, b) in [(0, 1), (1, 2), (2, 0)] {
-                *count.entry((t[a].min(t[b]), t[a].max(t[b]))).or_default() += 1;
-            }
-        }
-        let mut out: Vec<usize> = Vec::new();
-        for t in &self.triangles {
-            for (e, (a, b)) in [(0, 1), (1, 2), (2, 0)].into_iter().enumerate() {
-                if count[&(t[a].min(t[b]), t[a].max(t[b]))] == 1 {
-                    out.extend([t[a], t[b], t[3 + e]]);
-                }
-            }
-        }
-        out.sort_unstable();
-        out.dedup();
-        out
-    }
-
     fn check_jacobians(&self) -> Result<(), SectionMeshError> {
         for t in 0..self.triangles.len() {
             if let Some(p) = self.points(t).find(|p| !(p.weight > 0.0)) {

@@ -11,16 +11,7 @@ use crate::solver::numerics::eigen::dense::generalized_symmetric;
 use crate::solver::scenario::material::Material;
 
 fn chn60_beam_section() -> BeamSection {
-    let p = RailProfile::chn60().unwrap().properties().unwrap();
-    BeamSection {
-        area: p.area,
-        i_vertical: p.i_vertical,
-        i_lateral: p.i_lateral,
-        torsion_constant: p.torsion_constant,
-        polar_inertia: p.i_vertical + p.i_lateral,
-        shear_coefficient_vertical: p.shear_coefficient_vertical,
-        shear_coefficient_lateral: p.shear_coefficient_lateral,
-    }
+    BeamSection::from_properties(&RailProfile::chn60().unwrap().properties().unwrap())
 }
 
 /// The CHN60 rail on rigid supports every 0.6 m (10 spans, translations and
