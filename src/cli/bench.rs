@@ -69,7 +69,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let undamped = SolveParameters { damping: Dampers::NONE, ..damped };
     let mut timings = Timings::default();
     say!("normal modes of {} (once) ...", scenario.name);
-    let analysis = Analysis::run_timed(&scenario, &mut timings)?;
+    let analysis = Analysis::run_timed(&scenario, None, &mut timings)?;
     let stability = &analysis.stability;
     say!(
         "{} normal modes; timing {} repeats of each path, μ moving each repeat\n",

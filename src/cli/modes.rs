@@ -76,7 +76,7 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         say!("matrices written to {}", dir.display());
     }
     let tied = timings.time("contact ties", || TiedSystem::new(&model))?;
-    let analysis = NormalModeAnalysis::run(&model, &tied, &mut timings)?;
+    let analysis = NormalModeAnalysis::run(&model, &tied, None, &mut timings)?;
     let rows: Vec<ModeRow> = analysis
         .frequencies_hz()
         .iter()

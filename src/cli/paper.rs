@@ -27,9 +27,10 @@ pub fn run(args: &PaperArgs) -> Result<(), CliError> {
         PaperOptions { out: args.out.clone(), assets: args.assets.clone(), overrides: args.overrides.clone() };
     let report = write_report(&options, &mut |line| say!("{line}"))?;
     say!(
-        "wrote {}/README.md and its plots ({} normal-mode analyses) in {:.0} s",
+        "wrote {}/README.md and its plots ({} normal-mode analyses, {} of them on a kept wheelset reduction) in {:.0} s",
         args.out.display(),
         report.analyses,
+        report.reused_reductions,
         report.seconds
     );
     Ok(())

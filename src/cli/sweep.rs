@@ -111,9 +111,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let solved = plan.combinations.len() - outcome.failures.len() - outcome.no_state.len() - outcome.skipped;
     let unstable = outcome.table.rows.iter().filter(|r| r.unstable).count();
     say!(
-        "{solved} of {} parameter sets solved ({} normal-mode analyses): {} modes, {unstable} unstable (zeta < {}) -> {}",
+        "{solved} of {} parameter sets solved ({} normal-mode analyses, {} on a kept wheelset reduction): {} modes, {unstable} unstable (zeta < {}) -> {}",
         plan.combinations.len(),
         outcome.timings.analyses.len(),
+        outcome.timings.reused_reductions,
         outcome.table.rows.len(),
         args.band.zeta,
         table_path.display()

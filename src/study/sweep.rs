@@ -20,7 +20,9 @@ use super::table::{Row, RowStream, Table};
 use super::track::{frequency_similarity, track_line, LINK_THRESHOLD};
 use crate::solver::analysis::friction::ComplexError;
 use crate::solver::analysis::stability::{mac, ComplexEigenvalue, EigenMethod};
+use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, AnalysisError, Shapes};
+use crate::solver::numerics::eigen::ComponentCache;
 
 /// What every solve of the sweep shares.
 #[derive(Clone, Copy, Debug)]
@@ -67,6 +69,8 @@ pub struct SolvedSet {
 pub struct SweepTimings {
     /// Each group's `Analysis::run`.
     pub analyses: Vec<Duration>,
+    /// How many of them reused the previous group's wheelset reduction.
+    pub reused_reductions: usize,
     /// Each group's solves, all parallel solves together (wall).
     pub solves: Vec<Duration>,
     pub total: Duration,
@@ -115,6 +119,8 @@ pub fn run(
         progress.finished();
         failures.lock().unwrap_or_else(|p| p.into_inner()).push(message);
     };
+    // Groups that differ only in the track share the wheelset's reduction.
+    let components = ComponentCache::default();
     let mut skipped = 0;
     for (g, group) in plan.groups.iter().enumerate() {
         if stop.load(Ordering::Relaxed) {
@@ -123,7 +129,7 @@ pub fn run(
         }
         progress.analysis(g, plan.groups.len());
         let clock = Instant::now();
-        let analysis = Analysis::run(&group.scenario);
+        let analysis = Analysis::run_timed(&group.scenario, Some(&components), &mut Timings::default());
         timings.analyses.push(clock.elapsed());
         let analysis = match analysis {
             Ok(a) => a,
@@ -181,6 +187,7 @@ pub fn run(
         *methods.entry(set.method).or_insert(0) += 1;
     }
     timings.total = started.elapsed();
+    timings.reused_reductions = components.hits();
     SweepOutcome {
         table: Table { keys: plan.variables.iter().map(|v| v.key.clone()).collect(), rows },
         failures: failures.into_inner().unwrap_or_else(|p| p.into_inner()),

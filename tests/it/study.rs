@@ -89,8 +89,9 @@ fn solve_csv(path: &Path) -> Modes {
 }
 
 /// The sweep's rows equal single solves: two stiffness groups (two sets of
-/// normal modes) and two friction coefficients each; one parameter set per
-/// group is re-solved alone with `solve --set`. The table reads back with
+/// normal modes, the second on the first's wheelset reduction) and two
+/// friction coefficients each; one parameter set per group is re-solved
+/// alone with `solve --set` (a reduction of its own). The table reads back with
 /// its documented header, and the plots are PNG images. Two shards merged,
 /// by hand and by `scripts/sweep-shards.sh` (GNU parallel), give the same
 /// table and the same plots to the byte.
@@ -102,7 +103,10 @@ fn sweep_rows_equal_single_solves_and_merged_shards_equal_the_sweep() {
     let mut args = coarse(&["sweep", "--scenario", CURVED, "--quiet", "--out", out.to_str().unwrap()]);
     args.extend(vary);
     let stdout = succeeds(&args);
-    assert!(stdout.contains("4 of 4 parameter sets solved (2 normal-mode analyses)"), "{stdout}");
+    assert!(
+        stdout.contains("4 of 4 parameter sets solved (2 normal-mode analyses, 1 on a kept wheelset reduction)"),
+        "{stdout}"
+    );
     let table = Table::read(&out.join("modes.csv")).unwrap();
     assert_eq!(table.keys, ["sleeper.k_v", "friction.mu"]);
     let first_line = std::fs::read_to_string(out.join("modes.csv")).unwrap().lines().next().unwrap().to_string();

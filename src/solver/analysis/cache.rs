@@ -2,7 +2,9 @@
 //! friction) kept by the structural part of their scenario
 //! ([`StructureKey`]), so that every scenario that differs from a kept one
 //! only in solve keys (friction and dampers) is solved by a complex step
-//! alone. The command line, the studies and the viewer all solve through it.
+//! alone; a new analysis whose wheelset (or solid rail) is a kept one's reuses
+//! its reduction's interior basis ([`ComponentCache`]). The command line, the
+//! studies and the viewer all solve through it.
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -11,6 +13,7 @@ use crate::solver::analysis::band::Band;
 use crate::solver::analysis::stability::SolveParameters;
 use crate::solver::analysis::timings::Timings;
 use crate::solver::analysis::{Analysis, AnalysisError, ComplexSolution, Shapes};
+use crate::solver::numerics::eigen::ComponentCache;
 use crate::solver::scenario::keys::StructureKey;
 use crate::solver::scenario::Scenario;
 
@@ -19,6 +22,9 @@ pub struct AnalysisCache {
     kept: VecDeque<(StructureKey, Arc<Analysis>)>,
     capacity: usize,
     runs: usize,
+    /// The reductions' interior bases, which outlive the analyses: a track
+    /// change drops the analysis but not its wheelset.
+    components: ComponentCache,
 }
 
 /// One solve of a scenario through the cache.
@@ -33,7 +39,12 @@ impl AnalysisCache {
     /// Keeps at most `capacity` (at least 1) analyses; a full model's takes
     /// hundreds of MB.
     pub fn new(capacity: usize) -> Self {
-        AnalysisCache { kept: VecDeque::new(), capacity: capacity.max(1), runs: 0 }
+        AnalysisCache {
+            kept: VecDeque::new(),
+            capacity: capacity.max(1),
+            runs: 0,
+            components: ComponentCache::default(),
+        }
     }
 
     /// Whether an analysis for `scenario`'s structure is kept.
@@ -63,7 +74,7 @@ impl AnalysisCache {
         if self.kept.len() == self.capacity {
             self.kept.pop_front();
         }
-        let analysis = Arc::new(Analysis::run_timed(scenario, timings)?);
+        let analysis = Arc::new(Analysis::run_timed(scenario, Some(&self.components), timings)?);
         self.runs += 1;
         self.kept.push_back((key, Arc::clone(&analysis)));
         Ok((analysis, true))
@@ -87,5 +98,10 @@ impl AnalysisCache {
     /// Normal-mode analyses run so far.
     pub fn runs(&self) -> usize {
         self.runs
+    }
+
+    /// How many of them reused a kept reduction's interior basis.
+    pub fn reused_reductions(&self) -> usize {
+        self.components.hits()
     }
 }

@@ -26,6 +26,7 @@ use crate::solver::analysis::stability::{
 use crate::solver::analysis::timings::Timings;
 use crate::solver::model::statics::StaticContactForces;
 use crate::solver::model::{EnergyShares, Model, ModelError};
+use crate::solver::numerics::eigen::ComponentCache;
 use crate::solver::scenario::Scenario;
 
 /// Which eigenvalues of a solve get their complex mode shapes on the model
@@ -92,14 +93,19 @@ pub struct Analysis {
 impl Analysis {
     /// The model, tied normal modes and modal friction of `scenario`.
     pub fn run(scenario: &Scenario) -> Result<Self, AnalysisError> {
-        Self::run_timed(scenario, &mut Timings::default())
+        Self::run_timed(scenario, None, &mut Timings::default())
     }
 
-    /// [`run`](Self::run), with each stage timed into `timings`.
-    pub fn run_timed(scenario: &Scenario, timings: &mut Timings) -> Result<Self, AnalysisError> {
+    /// [`run`](Self::run), reusing the interior bases that `components` keeps (and keeping
+    /// this one's there), with each stage timed into `timings`.
+    pub fn run_timed(
+        scenario: &Scenario,
+        components: Option<&ComponentCache>,
+        timings: &mut Timings,
+    ) -> Result<Self, AnalysisError> {
         let model = timings.time("assembly", || Model::build(scenario))?;
         let tied = timings.time("contact ties", || TiedSystem::new(&model)).map_err(ModesError::from)?;
-        let normal = NormalModeAnalysis::run(&model, &tied, timings)?;
+        let normal = NormalModeAnalysis::run(&model, &tied, components, timings)?;
         let stability =
             timings.time("modal friction", || Stability::new(&model, &tied, &normal)).map_err(ModesError::from)?;
         Ok(Analysis { model, tied, normal, stability })

@@ -14,7 +14,8 @@ use crate::solver::analysis::timings::Timings;
 use crate::solver::model::constraints::{ConstraintError, DofReduction};
 use crate::solver::model::{EnergyShares, Model, Part};
 use crate::solver::numerics::eigen::{
-    modes_below_with_report, residual_modes, CraigBampton, EigenError, LanczosOptions, NormalModes, SolveReport,
+    modes_below_with_report, residual_modes, ComponentCache, CraigBampton, EigenError, LanczosOptions, NormalModes,
+    SolveReport,
 };
 
 /// The tied system's symmetric pencil on the reduced DOFs.
@@ -128,7 +129,14 @@ pub enum ModesError {
 }
 
 impl NormalModeAnalysis {
-    pub fn run(model: &Model, tied: &TiedSystem, timings: &mut Timings) -> Result<Self, ModesError> {
+    /// The modes of `tied`; a wheelset (or solid-rail) reduction whose interior `components`
+    /// already holds is not solved again.
+    pub fn run(
+        model: &Model,
+        tied: &TiedSystem,
+        components: Option<&ComponentCache>,
+        timings: &mut Timings,
+    ) -> Result<Self, ModesError> {
         let options = LanczosOptions::default();
         let observer = timings.observer();
         let progress = |stage: &'static str| {
@@ -162,6 +170,7 @@ impl NormalModeAnalysis {
                             loads.as_ref(),
                             interior_cutoff,
                             &options,
+                            components,
                             &on_slice,
                         )
                     })

@@ -52,6 +52,8 @@ pub struct PaperOptions {
 pub struct PaperReport {
     /// Normal-mode analyses run.
     pub analyses: usize,
+    /// How many of them reused a kept reduction's interior basis.
+    pub reused_reductions: usize,
     pub seconds: f64,
 }
 
@@ -201,5 +203,9 @@ pub fn write_report(options: &PaperOptions, progress: &mut dyn FnMut(&str)) -> R
     md.push_str(&attribution::table(&facts));
     write_atomic(&staging.path().join("README.md"), |f| f.write_all(md.as_bytes()))?;
     staging.commit()?;
-    Ok(PaperReport { analyses: analyses.runs(), seconds: started.elapsed().as_secs_f64() })
+    Ok(PaperReport {
+        analyses: analyses.runs(),
+        reused_reductions: analyses.reused_reductions(),
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }

@@ -7,9 +7,11 @@
 //!   A slice whose Lanczos run does not find exactly its Sturm count is an error, never a warning;
 //!   [`verify_sturm`] repeats the global check on any result.
 //! - [`CraigBampton`]: a component (the meshed wheelset) reduced to its boundary and its
-//!   fixed-interface modes, so that [`modes_below`] solves a much smaller pencil.
+//!   fixed-interface modes, so that [`modes_below`] solves a much smaller pencil; a
+//!   [`ComponentCache`] keeps its interior basis for the next model with the same component.
 //! - [`residual_modes`]: static-correction Ritz vectors that complete a truncated modal basis for
 //!   given loads.
+mod component_cache;
 pub mod dense;
 mod lanczos;
 mod ldlt;
@@ -20,6 +22,7 @@ mod substructure;
 #[cfg(test)]
 mod test_problems;
 
+pub use component_cache::ComponentCache;
 pub use ldlt::count_below;
 pub use residual::residual_modes;
 pub use slicing::{

@@ -40,7 +40,7 @@ const PARTITION_ROUNDS: usize = 3;
 const RESIDUAL_CHUNK: usize = 32;
 
 /// Settings of [`modes_below`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LanczosOptions {
     /// Vectors per Lanczos block (also the multiplicity reached without a restart).
     pub block_size: usize,

@@ -25,11 +25,13 @@
 //! and loads on retained DOFs have their exact static responses in the span of T (constraint
 //! modes).
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatRef, Par};
 
+use super::component_cache::{ComponentBasis, ComponentCache, ComponentInputs};
 use super::dense::{generalized_symmetric, symmetric_part};
 use super::ldlt::ShiftInverter;
 use super::pencil::Pencil;
@@ -50,18 +52,13 @@ pub struct CraigBampton {
     boundary: Vec<usize>,
     /// Where each full DOF went.
     slot: Vec<Slot>,
-    /// The interior's basis, M_II-orthonormal and diagonalising K_II: its fixed-interface modes,
-    /// then the static corrections' Ritz vectors. The reduced pencil's last DOFs.
-    pub interior_modes: NormalModes,
-    /// How many of `interior_modes` are fixed-interface modes.
-    pub fixed_interface_modes: usize,
-    /// Ψ = −K_II⁻¹ K_IB, interior × boundary.
-    constraint_modes: Mat<f64>,
+    /// The interior's basis (its modes are the reduced pencil's last DOFs) and constraint modes.
+    basis: Arc<ComponentBasis>,
+    /// Whether `basis` came from a [`ComponentCache`] instead of a new solve.
+    pub reused: bool,
     /// Tᵀ K T and Tᵀ M T on [retained DOFs, modal coordinates].
     pub stiffness: SparseColMat<usize, f64>,
     pub mass: SparseColMat<usize, f64>,
-    /// The interior eigen solve.
-    pub report: SolveReport,
     /// Wall seconds of the reduction's steps.
     pub seconds: ReductionSeconds,
 }
@@ -92,8 +89,11 @@ impl CraigBampton {
     /// Reduces the DOFs with `is_interior[d]` to the interior modes with ω² ≤
     /// `interior_lambda_max` and the constraint modes of the boundary they touch. The static
     /// responses of the interior to the columns of `loads` (interior rows) join the corrections,
-    /// so that a later static solve of the reduced pencil under those loads is exact. `on_slice`
+    /// so that a later static solve of the reduced pencil under those loads is exact. A basis
+    /// that `cache` holds for the same interior blocks, boundary coupling, loads and settings is
+    /// reused (the retained blocks are assembled anew), and a new one is kept there. `on_slice`
     /// reports the interior solve's progress.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         k: &SparseColMat<usize, f64>,
         m: &SparseColMat<usize, f64>,
@@ -101,6 +101,7 @@ impl CraigBampton {
         loads: MatRef<'_, f64>,
         interior_lambda_max: f64,
         options: &LanczosOptions,
+        cache: Option<&ComponentCache>,
         on_slice: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Self, EigenError> {
         let mut clock = Instant::now();
@@ -145,7 +146,6 @@ impl CraigBampton {
                 .map_err(|e| EigenError::InvalidInput(format!("interior block: {e:?}")))
         };
         let (k_ii, m_ii) = (block(k)?, block(m)?);
-        let interior_pencil = Pencil::new(&k_ii, &m_ii)?;
         // The entries of boundary DOF c's column of `a` in interior rows: K_IB, M_IB.
         let coupling = |a: &'_ SparseColMat<usize, f64>, c: usize| {
             let j = retained[boundary[c]];
@@ -153,34 +153,25 @@ impl CraigBampton {
             rows.filter(|(&i, _)| is_interior[i]).map(|(&i, &v)| (position[i], v)).collect::<Vec<_>>()
         };
         let (k_ib, m_ib): (Vec<_>, Vec<_>) = (0..boundary.len()).map(|c| (coupling(k, c), coupling(m, c))).unzip();
-
+        let inputs = ComponentInputs {
+            k_ii,
+            m_ii,
+            k_ib,
+            m_ib,
+            loads: Mat::from_fn(interior.len(), loads.ncols(), |p, c| loads[(interior[p], c)]),
+            lambda_max: interior_lambda_max,
+            options: options.clone(),
+        };
         seconds.split = lap(&mut clock);
-        // The interior's modes and its static solves are independent: one core each. On threads
-        // of their own, not rayon's: the Lanczos slices wait on threads of theirs, and a rayon
-        // worker blocked in such a wait cannot run the jobs faer hands the pool meanwhile (two
-        // reductions at once, one per worker, deadlocked the pool).
-        let (solved, statics) = std::thread::scope(|scope| {
-            let statics = scope.spawn(|| {
-                let interior_loads = Mat::from_fn(interior.len(), loads.ncols(), |p, c| loads[(interior[p], c)]);
-                static_modes(&interior_pencil, &k_ib, interior_loads)
-            });
-            let solved = if interior.len() <= DENSE_INTERIOR {
-                let report = SolveReport { dofs: interior.len(), ..Default::default() };
-                dense_modes_below(&k_ii, &m_ii, interior_lambda_max).map(|modes| (modes, report))
-            } else {
-                modes_below_with_report(&k_ii, &m_ii, interior_lambda_max, options, on_slice)
-            };
-            (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
-        });
-        let (interior_modes, report) = solved?;
-        let StaticModes { psi, m_psi, corrections } = statics?;
-        seconds.interior = lap(&mut clock);
-        let extra = ritz_completion(&interior_pencil, &interior_modes, corrections)?;
-        seconds.completion = lap(&mut clock);
-        let fixed_interface_modes = interior_modes.eigenvalues.len();
-        let mut interior_modes = interior_modes;
-        interior_modes.eigenvalues.extend(&extra.eigenvalues);
-        interior_modes.vectors = faer::concat![[interior_modes.vectors, extra.vectors]];
+        let kept = cache.and_then(|c| c.take_matching(&inputs));
+        let reused = kept.is_some();
+        let basis = match kept {
+            Some(basis) => basis,
+            None => Arc::new(interior_basis(&inputs, on_slice, &mut seconds)?),
+        };
+        clock = Instant::now();
+        let (k_ib, m_ib) = (&inputs.k_ib, &inputs.m_ib);
+        let (psi, m_psi, interior_modes) = (&basis.psi, &basis.m_psi, &basis.interior_modes);
 
         // The boundary block of Tᵀ A T adds to A_BB: K_BI Ψ for K (Ψᵀ(K_II Ψ + K_IB) = 0), and
         // M_BI Ψ + Ψᵀ M_IB + Ψᵀ M_II Ψ for M.
@@ -188,12 +179,12 @@ impl CraigBampton {
         let times_psi = |entries: &[Vec<(usize, f64)>]| {
             Mat::from_fn(nb, nb, |b, c| entries[b].iter().map(|&(p, v)| v * psi[(p, c)]).sum::<f64>())
         };
-        let k_bb = symmetric_part(times_psi(&k_ib));
-        let m_bi_psi = times_psi(&m_ib);
-        let m_bb = symmetric_part(&m_bi_psi + m_bi_psi.transpose() + psi.transpose() * &m_psi);
+        let k_bb = symmetric_part(times_psi(k_ib));
+        let m_bi_psi = times_psi(m_ib);
+        let m_bb = symmetric_part(&m_bi_psi + m_bi_psi.transpose() + psi.transpose() * m_psi);
         // The modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB).
         let phi = &interior_modes.vectors;
-        let mut m_qb = phi.transpose() * &m_psi;
+        let mut m_qb = phi.transpose() * m_psi;
         for (c, entries) in m_ib.iter().enumerate() {
             for &(p, v) in entries {
                 for q in 0..phi.ncols() {
@@ -242,24 +233,15 @@ impl CraigBampton {
         let slot = (0..n)
             .map(|d| if is_interior[d] { Slot::Interior(position[d]) } else { Slot::Retained(position[d]) })
             .collect();
-        Ok(CraigBampton {
-            stiffness,
-            mass,
-            slot,
-            seconds,
-            retained,
-            interior,
-            boundary,
-            interior_modes,
-            fixed_interface_modes,
-            constraint_modes: psi,
-            report,
-        })
+        if let (Some(cache), false) = (cache, reused) {
+            cache.keep(inputs, Arc::clone(&basis));
+        }
+        Ok(CraigBampton { stiffness, mass, slot, seconds, retained, interior, boundary, basis, reused })
     }
 
     /// Size of the reduced pencil.
     pub fn dim(&self) -> usize {
-        self.retained.len() + self.interior_modes.eigenvalues.len()
+        self.retained.len() + self.basis.interior_modes.eigenvalues.len()
     }
 
     /// Number of boundary DOFs (constraint modes).
@@ -313,7 +295,7 @@ impl CraigBampton {
         let nr = self.retained.len();
         let y_modal = y.subrows(nr, y.nrows() - nr);
         let y_boundary = Mat::from_fn(self.boundary.len(), y.ncols(), |b, c| y[(self.boundary[b], c)]);
-        let (phi, psi) = (&self.interior_modes.vectors, &self.constraint_modes);
+        let (phi, psi) = (&self.basis.interior_modes.vectors, &self.basis.psi);
         match rows {
             None => phi * y_modal + psi * &y_boundary,
             Some(rows) => {
@@ -327,8 +309,8 @@ impl CraigBampton {
     /// Tᵀ b: loads (columns of `b`, on the full DOFs) on the reduced DOFs.
     pub fn project(&self, b: MatRef<'_, f64>) -> Mat<f64> {
         let b_interior = Mat::from_fn(self.interior.len(), b.ncols(), |p, c| b[(self.interior[p], c)]);
-        let modal = self.interior_modes.vectors.transpose() * &b_interior;
-        let boundary = self.constraint_modes.transpose() * &b_interior;
+        let modal = self.basis.interior_modes.vectors.transpose() * &b_interior;
+        let boundary = self.basis.psi.transpose() * &b_interior;
         let nr = self.retained.len();
         let mut out =
             Mat::from_fn(
@@ -343,6 +325,41 @@ impl CraigBampton {
         }
         out
     }
+}
+
+/// The interior basis of a component from its inputs: the fixed-interface modes and, on a
+/// thread beside them, the constraint modes and static responses, whose Ritz vectors then
+/// complete the modes. Fills in the interior and completion seconds.
+fn interior_basis(
+    inputs: &ComponentInputs,
+    on_slice: &(dyn Fn(usize, usize) + Sync),
+    seconds: &mut ReductionSeconds,
+) -> Result<ComponentBasis, EigenError> {
+    let clock = Instant::now();
+    let interior_pencil = Pencil::new(&inputs.k_ii, &inputs.m_ii)?;
+    // The interior's modes and its static solves are independent: one core each. On threads
+    // of their own, not rayon's: the Lanczos slices wait on threads of theirs, and a rayon
+    // worker blocked in such a wait cannot run the jobs faer hands the pool meanwhile (two
+    // reductions at once, one per worker, deadlocked the pool).
+    let (solved, statics) = std::thread::scope(|scope| {
+        let statics = scope.spawn(|| static_modes(&interior_pencil, &inputs.k_ib, inputs.loads.clone()));
+        let solved = if inputs.k_ii.nrows() <= DENSE_INTERIOR {
+            let report = SolveReport { dofs: inputs.k_ii.nrows(), ..Default::default() };
+            dense_modes_below(&inputs.k_ii, &inputs.m_ii, inputs.lambda_max).map(|modes| (modes, report))
+        } else {
+            modes_below_with_report(&inputs.k_ii, &inputs.m_ii, inputs.lambda_max, &inputs.options, on_slice)
+        };
+        (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+    });
+    let (mut interior_modes, report) = solved?;
+    let StaticModes { psi, m_psi, corrections } = statics?;
+    seconds.interior = clock.elapsed().as_secs_f64();
+    let extra = ritz_completion(&interior_pencil, &interior_modes, corrections)?;
+    seconds.completion = clock.elapsed().as_secs_f64() - seconds.interior;
+    let fixed_interface_modes = interior_modes.eigenvalues.len();
+    interior_modes.eigenvalues.extend(&extra.eigenvalues);
+    interior_modes.vectors = faer::concat![[interior_modes.vectors, extra.vectors]];
+    Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, report })
 }
 
 /// Ψ = −K_II⁻¹ K_IB, M_II Ψ, and the static responses K_II⁻¹ M_II Ψ to the boundary's inertia
@@ -393,23 +410,26 @@ fn dense_modes_below(
 
 impl std::fmt::Display for CraigBampton {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let s = &self.seconds;
+        let (s, b) = (&self.seconds, &self.basis);
         writeln!(
             f,
             "Craig-Bampton reduction: {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
             self.interior.len(),
-            self.fixed_interface_modes,
-            self.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
-            self.interior_modes.eigenvalues.len() - self.fixed_interface_modes,
+            b.fixed_interface_modes,
+            b.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            b.interior_modes.eigenvalues.len() - b.fixed_interface_modes,
             self.boundary.len(),
             self.dim()
         )?;
-        writeln!(
-            f,
-            "  split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
-            s.split, s.interior, s.completion, s.assembly
-        )?;
-        write!(f, "interior {}", self.report)
+        match self.reused {
+            true => writeln!(f, "  interior basis reused (same interior, boundary coupling and loads as a kept one)")?,
+            false => writeln!(
+                f,
+                "  split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
+                s.split, s.interior, s.completion, s.assembly
+            )?,
+        }
+        write!(f, "interior {}", b.report)
     }
 }
 
@@ -443,6 +463,7 @@ mod tests {
             Mat::zeros(n, 0).as_ref(),
             2.0 * top,
             &options,
+            None,
             &|_, _| {},
         )
         .unwrap();
@@ -491,6 +512,7 @@ mod tests {
                 Mat::zeros(n, 0).as_ref(),
                 factor * cutoff,
                 &options,
+                None,
                 &|_, _| {},
             )
             .unwrap();
@@ -525,9 +547,17 @@ mod tests {
         b[(n - 1, 1)] = -2.0;
         b[(n / 2 + 7, 2)] = 3.0;
         let named = b.subcols(2, 1);
-        let cb =
-            CraigBampton::new(&problem.k, &problem.m, &interior, named, problem.eigenvalue(3), &options, &|_, _| {})
-                .unwrap();
+        let cb = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &interior,
+            named,
+            problem.eigenvalue(3),
+            &options,
+            None,
+            &|_, _| {},
+        )
+        .unwrap();
         let reduced = cb.stiffness.to_dense().partial_piv_lu().solve(cb.project(b.as_ref()));
         let u = cb.expand(reduced.as_ref());
         let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
@@ -540,11 +570,65 @@ mod tests {
             Mat::zeros(n, 0).as_ref(),
             problem.eigenvalue(3),
             &options,
+            None,
             &|_, _| {},
         )
         .unwrap();
         let reduced = untold.stiffness.to_dense().partial_piv_lu().solve(untold.project(named));
         let error = (untold.expand(reduced.as_ref()) - exact.subcols(2, 1)).norm_max();
         assert!(error > 1e-6 * exact.subcols(2, 1).norm_max(), "error {error:e}");
+    }
+
+    /// `a` with `add` on the diagonal entry `d`.
+    fn with_diagonal(a: &SparseColMat<usize, f64>, d: usize, add: f64) -> SparseColMat<usize, f64> {
+        let mut entries = vec![Triplet::new(d, d, add)];
+        for j in 0..a.ncols() {
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                entries.push(Triplet::new(i, j, v));
+            }
+        }
+        SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &entries).unwrap()
+    }
+
+    /// A cached interior basis serves a pencil changed only outside the component, and the
+    /// reduced pencil is then the one a new reduction gives (against an uncached reduction of
+    /// the changed pencil); a change inside the interior is not served.
+    #[test]
+    fn a_cached_interior_basis_serves_only_an_unchanged_component() {
+        let n = 600;
+        let problem = chain(n, ChainEnds::Fixed);
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let interior = middle(n, 1, 3);
+        let cache = ComponentCache::default();
+        let reduce = |k: &SparseColMat<usize, f64>, cache: Option<&ComponentCache>| {
+            let loads = Mat::zeros(n, 0);
+            CraigBampton::new(
+                k,
+                &problem.m,
+                &interior,
+                loads.as_ref(),
+                problem.eigenvalue(20),
+                &options,
+                cache,
+                &|_, _| {},
+            )
+            .unwrap()
+        };
+        let first = reduce(&problem.k, Some(&cache));
+        assert!(!first.reused);
+        // A spring to ground at the chain's first DOF, outside the interior and its boundary.
+        let outside = with_diagonal(&problem.k, 0, 5.0);
+        let served = reduce(&outside, Some(&cache));
+        assert!(served.reused);
+        assert_eq!(cache.hits(), 1);
+        let fresh = reduce(&outside, None);
+        for (a, b) in [(&served.stiffness, &fresh.stiffness), (&served.mass, &fresh.mass)] {
+            let (a, b) = (a.to_dense(), b.to_dense());
+            assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
+        }
+        assert!((served.stiffness.to_dense() - first.stiffness.to_dense()).norm_max() > 1.0, "the change is seen");
+        let inside = with_diagonal(&problem.k, n / 2, 5.0);
+        assert!(!reduce(&inside, Some(&cache)).reused);
+        assert_eq!(cache.hits(), 1);
     }
 }
