@@ -15,7 +15,7 @@ use crate::solver::model::contact::Side;
 use crate::solver::model::contact_patch::HertzPatch;
 use crate::solver::model::statics::{JournalLoads, StaticContactForces};
 use crate::solver::model::{contact_curvatures, Model, ModelCounts};
-use crate::solver::scenario::Scenario;
+use crate::solver::scenario::{RailBeam, Scenario};
 
 #[derive(Args, Debug)]
 pub struct ModesArgs {
@@ -145,8 +145,12 @@ pub(super) fn print_model(model: &Model) {
         0 => String::new(),
         n => format!(" + {n} wedge15 (solid rails, {} m)", model.scenario.track.solid_length),
     };
+    let beams = match model.scenario.track.rail_beam {
+        RailBeam::Timoshenko => "Timoshenko beams",
+        RailBeam::Vlasov => "Vlasov beams (shear centre, warping)",
+    };
     say!(
-        "model: {} nodes, {} DOFs; elements: {} hex20 + {} wedge15 (wheelset), {} Timoshenko beams (rails){solid}, {} spring-dampers to ground",
+        "model: {} nodes, {} DOFs; elements: {} hex20 + {} wedge15 (wheelset), {} {beams} (rails){solid}, {} spring-dampers to ground",
         c.nodes, c.dofs, c.hex20, c.wedge15, c.beams, c.ground_springs
     );
     for contact in &model.contacts {

@@ -143,6 +143,11 @@ pub fn export_inp(model: &Model, path: &Path, options: &DeckOptions) -> Result<D
             "the deck cannot hold the solid rail segment yet (its distributing couplings): use --wheelset-only or --set track.solid_length=0".into(),
         ));
     }
+    if !options.wheelset_only && model.rails.iter().any(|r| !r.warping_dofs.is_empty()) {
+        return Err(InpError::Invalid(
+            "CalculiX's beams have no warping DOF for track.rail_beam = \"vlasov\": use --wheelset-only or --set track.rail_beam=timoshenko".into(),
+        ));
+    }
     let supports = ground_supports(model, options.wheelset_only);
     let section = if options.wheelset_only { None } else { Some(model.profile.properties()?) };
     let mut summary = DeckSummary::default();
@@ -576,8 +581,9 @@ mod tests {
     const LINE_WIDTH: usize = 132;
 
     /// The default curved scenario on a coarse mesh (seconds to build), with
-    /// every damper equal to its spring: the model's damping matrix is then
-    /// the stiffness of its springs to ground alone.
+    /// Timoshenko rails (the deck's beams have no warping DOF) and every damper
+    /// equal to its spring: the model's damping matrix is then the stiffness of
+    /// its springs to ground alone.
     fn coarse_model_with_c_equal_k() -> Model {
         let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml"));
         let base = Scenario::from_toml_str(text, "curved-r300", &[]).unwrap();
@@ -586,6 +592,7 @@ mod tests {
             "mesh.wheel_circumferential_divisions=8".to_string(),
             "mesh.wheel_element_size=0.08".to_string(),
             "mesh.rail_element_length=0.1".to_string(),
+            "track.rail_beam=timoshenko".to_string(),
             format!("suspension.c_vertical={}", su.k_vertical),
             format!("suspension.c_lateral={}", su.k_lateral),
             format!("suspension.c_longitudinal={}", su.k_longitudinal),

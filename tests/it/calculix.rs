@@ -240,27 +240,24 @@ fn ccx_frequencies_of_a_simply_supported_solid_rail_agree_with_railmodes() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The deck cannot hold the solid rail's couplings yet: a one-line refusal
-/// naming the key, and no file.
+/// The deck cannot hold the solid rail's couplings yet, nor the Vlasov
+/// rails' warping DOFs (the default): a one-line refusal naming the key, and
+/// no file.
 #[test]
-fn export_inp_of_a_solid_rail_model_is_refused_in_one_line() {
+fn export_inp_of_a_solid_or_warping_rail_model_is_refused_in_one_line() {
     let dir = work_dir("solid-refused");
     let deck = dir.join("model.inp");
-    let out = railmodes(&[
-        "export-inp",
-        "--scenario",
-        SCENARIO,
-        "--set",
-        "track.solid_length=0.3",
-        "--set",
-        "mesh.rail_section_size=0.03",
-        "--out",
-        deck.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("track.solid_length"), "{stderr}");
-    assert!(!deck.exists());
+    let solid: &[&str] = &["--set", "track.solid_length=0.3", "--set", "mesh.rail_section_size=0.03"];
+    for (sets, key) in [(solid, "track.solid_length"), (&[][..], "track.rail_beam")] {
+        let mut args = vec!["export-inp", "--scenario", SCENARIO];
+        args.extend(sets);
+        args.extend(["--out", deck.to_str().unwrap()]);
+        let out = railmodes(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(key), "{stderr}");
+        assert!(!deck.exists());
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

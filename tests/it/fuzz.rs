@@ -467,7 +467,7 @@ const COMMANDS: &[CommandCase] = &[
         flags: &[("--set", SETS), ("--modes", &["unstable", "all", "some"]), ("--band", BANDS), ("--out", &BAD_PATHS)],
     },
     CommandCase {
-        base: &["export-inp", "--out", "{dir}/model.inp"],
+        base: &["export-inp", "--set", "track.rail_beam=timoshenko", "--out", "{dir}/model.inp"],
         flags: &[("--set", SETS), ("--modes", &["0", "1", "-1", "1000000000000", "abc"]), ("--out", &BAD_PATHS)],
     },
 ];

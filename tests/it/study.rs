@@ -17,8 +17,11 @@ use crate::support::railmodes;
 
 const CURVED: &str = "assets/curved-r300.toml";
 /// A coarse mesh on 12 m rails (seconds per normal-mode analysis) and a
-/// band to match.
-const COARSE: [&str; 5] = [
+/// band to match, with Timoshenko rails: the threshold cases' ranges were
+/// chosen on them (with the default Vlasov rails this coarse model has no
+/// crossing in C_V over 0:14500 and one in μ over 0.06:0.8).
+const COARSE: [&str; 6] = [
+    "track.rail_beam=timoshenko",
     "mesh.wheel_circumferential_divisions=8",
     "mesh.wheel_element_size=0.08",
     "mesh.rail_element_length=0.1",

@@ -21,6 +21,8 @@ pub mod track;
 mod verification;
 pub mod wheelset;
 
+use std::collections::HashMap;
+
 use glam::{DVec2, DVec3};
 use serde::Serialize;
 
@@ -28,15 +30,15 @@ use crate::solver::model::assembly::{Assembler, DamperGroup, Dampers, GlobalMatr
 use crate::solver::model::constraints::LinearConstraint;
 use crate::solver::model::contact::{contact_frame, ContactFrame, Side};
 use crate::solver::model::contact_patch::ContactCurvatures;
-use crate::solver::model::elements::beam::{timoshenko_element, BeamSection};
+use crate::solver::model::elements::beam::{timoshenko_element, warping_element, BeamSection, WarpingSection};
 use crate::solver::model::rail_coupling::{distributing_coupling, FaceNode};
 use crate::solver::model::rail_solid::RailSolid;
 use crate::solver::model::section::RailProfile;
 use crate::solver::model::section_mesh::SectionMesh;
 use crate::solver::model::statics::StaticProblem;
 use crate::solver::model::track::{RailFrame, RailLayout};
-use crate::solver::model::wheelset::{build_wheelset, MeshControls, WheelsetGeometry, WheelsetMesh};
-use crate::solver::scenario::Scenario;
+use crate::solver::model::wheelset::{build_wheelset, MeshControls, WheelsetError, WheelsetGeometry, WheelsetMesh};
+use crate::solver::scenario::{RailBeam, Scenario};
 
 /// Which body a node belongs to, for the kinetic-energy shares of a mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -174,6 +176,9 @@ pub struct Rail {
     /// beam axis runs (kept for drawing the profile on the axis).
     pub profile_centroid: DVec2,
     pub solid: Option<SolidSegment>,
+    /// With `track.rail_beam = "vlasov"`: the warping DOF (rate of twist) of
+    /// each beam node, parallel to `nodes`; they follow every node's DOFs.
+    pub warping_dofs: Vec<usize>,
 }
 
 /// The part of a rail modelled as a solid: between beam nodes `nodes[gap]`
@@ -219,6 +224,8 @@ pub struct Model {
     /// First global DOF of each node; solid nodes have 3, beam nodes 6.
     pub first_dof: Vec<usize>,
     pub ndof: usize,
+    /// DOFs of the nodes, the first ones; the rails' warping DOFs follow up to `ndof`.
+    pub nodal_dofs: usize,
     pub matrices: GlobalMatrices,
     /// DOFs held at zero: the translations of the rail ends (hinged).
     pub fixed_dofs: Vec<usize>,
@@ -245,6 +252,8 @@ pub enum ModelError {
     Section(#[from] crate::solver::model::section::SectionError),
     #[error("wheelset: {0}")]
     Wheelset(#[from] crate::solver::model::wheelset::WheelsetError),
+    #[error("scenario field `suspension.journal_span`: {0}")]
+    JournalSpan(String),
     #[error("solid element: {0}")]
     Solid(#[from] crate::solver::model::elements::solid::SolidError),
     #[error("rail beam element: {0}")]
@@ -255,11 +264,17 @@ pub enum ModelError {
     SectionMesh(#[from] crate::solver::model::section_mesh::SectionMeshError),
 }
 
-/// The shipped wheelset with the scenario's journal span.
+/// The shipped wheelset with the scenario's journal span (a span the
+/// wheelset cannot take is the scenario key's error).
 fn wheelset_geometry(scenario: &Scenario) -> Result<WheelsetGeometry, ModelError> {
     let mut dimensions = WheelsetGeometry::default_freight()?.dimensions().clone();
     dimensions.axle.journal_centre_span = scenario.suspension.journal_span;
-    Ok(WheelsetGeometry::from_dimensions(dimensions)?)
+    WheelsetGeometry::from_dimensions(dimensions).map_err(|e| match e {
+        WheelsetError::Field { field, message } if field == "axle.journal_centre_span" => {
+            ModelError::JournalSpan(message)
+        }
+        e => e.into(),
+    })
 }
 
 /// The wheels' contact points [left, right]: where the wheel profile's slope
@@ -378,9 +393,26 @@ impl Model {
                     Some(SolidSegment { solid, section: rail_section, first_node, gap: from })
                 }
             };
-            rail_models.push(Rail { side, frame, axis_origin, nodes, profile_centroid: section.centroid, solid });
+            let warping_dofs = Vec::new();
+            rail_models.push(Rail {
+                side,
+                frame,
+                axis_origin,
+                nodes,
+                profile_centroid: section.centroid,
+                solid,
+                warping_dofs,
+            });
         }
-        let rails: [Rail; 2] = rail_models.try_into().expect("one rail per side");
+        let mut rails: [Rail; 2] = rail_models.try_into().expect("one rail per side");
+        // The warping DOFs follow the nodes' DOFs, so a node's DOFs stay consecutive.
+        let nodal_dofs = ndof;
+        if scenario.track.rail_beam == RailBeam::Vlasov {
+            for rail in &mut rails {
+                rail.warping_dofs = (ndof..ndof + rail.nodes.len()).collect();
+                ndof += rail.nodes.len();
+            }
+        }
 
         let mut assembler = Assembler::new(ndof);
         let mut counts = ModelCounts { nodes: positions.len(), dofs: ndof, ..Default::default() };
@@ -398,9 +430,28 @@ impl Model {
         let mut fixed_dofs = Vec::new();
         let mut couplings = Vec::new();
         for rail in &rails {
+            let warping_dof: HashMap<usize, usize> =
+                rail.nodes.iter().copied().zip(rail.warping_dofs.iter().copied()).collect();
+            let warping = WarpingSection {
+                warping_constant: section.warping_constant,
+                shear_centre_offset: rail.frame.to_global(section.shear_centre - section.centroid),
+            };
             for (a, b) in rail.beam_elements() {
-                let el = timoshenko_element(positions[a], positions[b], rail.frame.lateral, &beam_section, &material)?;
-                let dofs: Vec<usize> = [a, b].iter().flat_map(|&n| beam_dofs(n)).collect();
+                let mut dofs: Vec<usize> = [a, b].iter().flat_map(|&n| beam_dofs(n)).collect();
+                let el = match (warping_dof.get(&a), warping_dof.get(&b)) {
+                    (Some(&wa), Some(&wb)) => {
+                        dofs.extend([wa, wb]);
+                        warping_element(
+                            positions[a],
+                            positions[b],
+                            rail.frame.lateral,
+                            &beam_section,
+                            &warping,
+                            &material,
+                        )?
+                    }
+                    _ => timoshenko_element(positions[a], positions[b], rail.frame.lateral, &beam_section, &material)?,
+                };
                 assembler.add_element(&dofs, &el.stiffness, &el.mass);
                 counts.beams += 1;
             }
@@ -524,7 +575,7 @@ impl Model {
         }
         for s in &supports {
             let direction = DVec3::AXES[s.axis];
-            let three = first_dof.get(s.node + 1).unwrap_or(&ndof) - first_dof[s.node] == 3;
+            let three = first_dof.get(s.node + 1).unwrap_or(&nodal_dofs) - first_dof[s.node] == 3;
             let (dofs, weights): (Vec<usize>, Vec<f64>) = if three {
                 ((first_dof[s.node]..first_dof[s.node] + 3).collect(), direction.to_array().to_vec())
             } else {
@@ -559,6 +610,7 @@ impl Model {
             part,
             first_dof,
             ndof,
+            nodal_dofs,
             matrices: assembler.finish(dampers),
             fixed_dofs,
             couplings,
@@ -590,7 +642,7 @@ impl Model {
 
     /// DOFs of node `n`: 3 for a solid node, 6 for a beam node.
     pub fn node_dofs(&self, n: usize) -> usize {
-        self.first_dof.get(n + 1).unwrap_or(&self.ndof) - self.first_dof[n]
+        self.first_dof.get(n + 1).unwrap_or(&self.nodal_dofs) - self.first_dof[n]
     }
 
     /// The ties of the frictionless system: normal gap zero at each contact.
@@ -603,6 +655,9 @@ impl Model {
         let mut out = Vec::with_capacity(self.ndof);
         for (n, &p) in self.part.iter().enumerate() {
             out.extend(std::iter::repeat_n(p, self.node_dofs(n)));
+        }
+        for rail in &self.rails {
+            out.extend(std::iter::repeat_n(Part::rail(rail.side), rail.warping_dofs.len()));
         }
         out
     }

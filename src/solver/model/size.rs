@@ -13,7 +13,7 @@
 //! capped by the DOFs. The dense k × k and 2k × 2k matrices of the complex
 //! step then dominate memory and time as k grows.
 
-use crate::solver::scenario::Scenario;
+use crate::solver::scenario::{RailBeam, Scenario};
 
 /// Above this many normal modes a scenario is refused unless allowed: the
 /// damped complex step's dense QR would take about 2.76 s × (k / 1036)³,
@@ -30,6 +30,10 @@ const WHEEL_NODES: f64 = 9707.0;
 const WHEEL_DIVISIONS: f64 = 16.0;
 const WHEEL_ELEMENT: f64 = 0.03;
 const MODES: f64 = 1030.0;
+/// The Vlasov rails' share of the modes: warping stiffens their torsion
+/// (measured on the curved model, `railmodes modes`: 846 normal modes below
+/// 2400 Hz against the Timoshenko rails' 1030).
+const VLASOV_MODES: f64 = 846.0 / 1030.0;
 const RAIL_LENGTH: f64 = 36.0;
 const CUTOFF_HZ: f64 = 2400.0;
 const DENSE_SECONDS: f64 = 2.76;
@@ -134,15 +138,19 @@ impl ModelSize {
             * track.solid_length
             * (SOLID_SECTION / mesh.rail_section_size).powi(2)
             * (SOLID_STATION / mesh.rail_element_length);
-        let dofs = 6.0 * rail_nodes + 3.0 * wheel_nodes + 3.0 * solid_nodes;
+        let (beam_dofs, beam_modes) = match track.rail_beam {
+            RailBeam::Timoshenko => (6.0, 1.0),
+            RailBeam::Vlasov => (7.0, VLASOV_MODES),
+        };
+        let dofs = beam_dofs * rail_nodes + 3.0 * wheel_nodes + 3.0 * solid_nodes;
         let bending = (track.rail_length / RAIL_LENGTH)
             * (scenario.analysis.cutoff_hz / CUTOFF_HZ).sqrt()
             * material_wavenumber(scenario);
-        let unresolved_modes = MODES * bending;
+        let unresolved_modes = MODES * beam_modes * bending;
         let normal_modes = unresolved_modes.min(dofs);
         let k = normal_modes;
         let memory =
-            dofs * ENTRIES_PER_DOF * BYTES_PER_ENTRY + 8.0 * (6.0 * rail_nodes) * k + DENSE_BYTES_PER_K2 * k * k;
+            dofs * ENTRIES_PER_DOF * BYTES_PER_ENTRY + 8.0 * (beam_dofs * rail_nodes) * k + DENSE_BYTES_PER_K2 * k * k;
         ModelSize {
             nodes: rail_nodes + wheel_nodes + solid_nodes,
             dofs,
@@ -228,13 +236,17 @@ mod tests {
     }
 
     /// The estimate against the shipped model's measured size (`railmodes
-    /// modes`: 11 149 nodes, 37 773 DOFs, 1030 modes), within 15 %.
+    /// modes`: 11 149 nodes; 39 215 DOFs and 846 modes with the default
+    /// Vlasov rails, 37 773 and 1030 with Timoshenko rails), within 15 %.
     #[test]
     fn the_estimate_meets_the_shipped_model() {
-        let size = ModelSize::estimate(&scenario(&[]));
-        for (estimate, measured) in [(size.nodes, 11149.0), (size.dofs, 37773.0), (size.normal_modes, 1030.0)] {
-            assert!((estimate / measured - 1.0).abs() < 0.15, "{estimate} vs {measured}");
+        for (sets, dofs, modes) in [(&[][..], 39215.0, 846.0), (&["track.rail_beam=timoshenko"][..], 37773.0, 1030.0)] {
+            let size = ModelSize::estimate(&scenario(sets));
+            for (estimate, measured) in [(size.nodes, 11149.0), (size.dofs, dofs), (size.normal_modes, modes)] {
+                assert!((estimate / measured - 1.0).abs() < 0.15, "{estimate} vs {measured}");
+            }
         }
+        let size = ModelSize::estimate(&scenario(&[]));
         assert!(size.check(&scenario(&[]), Some(4e9)).is_ok(), "{size:?}");
         // With the solid rail: the measured 41 357 nodes, 128 331 DOFs at 0.6 m.
         let solid = ModelSize::estimate(&scenario(&["track.solid_length=0.6"]));

@@ -107,6 +107,21 @@ pub struct Track {
     /// centred at the wheelset, m; beams on both sides, joined by distributing
     /// couplings. 0: beams only.
     pub solid_length: f64,
+    /// The beam theory of the rails outside the solid.
+    pub rail_beam: RailBeam,
+}
+
+/// How a beam rail's section twists (`track.rail_beam`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RailBeam {
+    /// Timoshenko beam on the centroid, St-Venant torsion: the shear centre
+    /// at the centroid, no warping (6 DOFs a node).
+    Timoshenko,
+    /// Timoshenko bending about the profile's shear centre and Vlasov's
+    /// warping torsion (a warping DOF per node beside the six): the rail's
+    /// lateral–torsional pair as a thin-walled beam has it.
+    Vlasov,
 }
 
 /// One sleeper support, per rail: totals spread over the rail nodes that sit

@@ -20,7 +20,7 @@
 //! returned in global axes, DOFs per node (ux, uy, uz, rx, ry, rz), node a first.
 
 use faer::Mat;
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::solver::scenario::material::Material;
@@ -164,28 +164,27 @@ fn local_matrices(length: f64, section: &BeamSection, material: &Material) -> ([
     let (rod_k, rod_m) = rod(g * s.torsion_constant, rho * s.polar_inertia, length);
     scatter(&mut k, &mut m, &rod_k, &rod_m, [3, 9], [1.0; 2]);
 
-    // Lateral plane: v along y with θz = v' − γ.
-    let lateral = BendingPlane {
-        flexural: e * s.i_lateral,
-        shear: s.shear_coefficient_lateral * g * s.area,
-        mass: rho * s.area,
-        rotary: rho * s.i_lateral,
-    };
+    let (lateral, vertical) = bending_planes(section, material);
     let (bend_k, bend_m) = lateral.matrices(length);
     scatter(&mut k, &mut m, &bend_k, &bend_m, [1, 5, 7, 11], [1.0; 4]);
-
-    // Vertical plane: w along z with −θy = w' − γ (a positive θy tilts x
-    // towards −z), so the same matrices apply with the rotations negated.
-    let vertical = BendingPlane {
-        flexural: e * s.i_vertical,
-        shear: s.shear_coefficient_vertical * g * s.area,
-        mass: rho * s.area,
-        rotary: rho * s.i_vertical,
-    };
     let (bend_k, bend_m) = vertical.matrices(length);
     scatter(&mut k, &mut m, &bend_k, &bend_m, [2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
 
     (k, m)
+}
+
+/// The two bending planes. Lateral: v along y with θz = v′ − γ. Vertical: w
+/// along z with −θy = w′ − γ (a positive θy tilts x towards −z), so the same
+/// matrices apply with the rotations negated.
+fn bending_planes(s: &BeamSection, material: &Material) -> (BendingPlane, BendingPlane) {
+    let (e, g, rho) = (material.youngs_modulus, material.shear_modulus(), material.density);
+    let plane = |i: f64, kappa: f64| BendingPlane {
+        flexural: e * i,
+        shear: kappa * g * s.area,
+        mass: rho * s.area,
+        rotary: rho * i,
+    };
+    (plane(s.i_lateral, s.shear_coefficient_lateral), plane(s.i_vertical, s.shear_coefficient_vertical))
 }
 
 /// Two-node linear rod (extension or St-Venant torsion): stiffness per unit
@@ -245,6 +244,243 @@ impl BendingPlane {
     }
 }
 
+/// What Vlasov's thin-walled theory adds to the centroid beam: the shear
+/// centre off the axis and the warping of the section. A rail's shear centre
+/// lies well below its centroid (CHN60: 36 mm), and at the pinned–pinned
+/// span its lateral and torsional modes are coupled through it and stiffened
+/// by warping: the 0.6 m solid rail's pair is 500.8 / 826.3 Hz, the centroid
+/// beam's 561.6 / 631 Hz (`rail_solid` tests).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WarpingSection {
+    /// Warping constant Γ, m⁶ (bimoment stiffness E Γ).
+    pub warping_constant: f64,
+    /// From the beam axis (the centroid) to the shear centre, global axes, m.
+    pub shear_centre_offset: DVec3,
+}
+
+/// Degrees of freedom of one warping element: the two nodes' six, then the
+/// rate of twist φ′ at node a and at node b.
+pub const WARPING_ELEMENT_DOFS: usize = ELEMENT_DOFS + 2;
+
+/// Stiffness and consistent mass of the warping beam from `a` to `b`, 14 × 14
+/// (`WARPING_ELEMENT_DOFS`): the Timoshenko element's bending and shear taken
+/// about the shear centre, St-Venant and warping torsion of a cubic twist,
+/// and the inertia of the section at its centroid.
+///
+/// The strain energy ½∫[EA u′² + EI θ′² + κGA (v_s′ − θ)² + GJ φ′² + EΓ φ″²]
+/// (both bending planes) is Timoshenko's in the shear centre's displacements
+/// v_s = v − z_s φ, w_s = w + y_s φ, and the transverse shear acts there; the
+/// kinetic energy ½∫ρ[A(u̇² + v̇² + ẇ²) + I θ̇² + I_p φ̇² + Γ φ̇′²] is the
+/// centroid's. So the nodes keep the centroid beam's DOFs and the warping
+/// DOFs join them; the stiffness is the exact Timoshenko one in (v_s, w_s)
+/// plus the Hermite-cubic torsion, and the mass is integrated (4-point
+/// Gauss, exact) over the same shape functions. With no offset it is the
+/// Timoshenko element plus the warping torsion (tested).
+pub fn warping_element(
+    a: DVec3,
+    b: DVec3,
+    lateral_axis: DVec3,
+    section: &BeamSection,
+    warping: &WarpingSection,
+    material: &Material,
+) -> Result<BeamElement, BeamError> {
+    validate(section, material)?;
+    let (gamma, offset) = (warping.warping_constant, warping.shear_centre_offset);
+    if !(gamma.is_finite() && gamma >= 0.0) {
+        return Err(BeamError::InvalidProperty { name: "warping_constant", value: gamma });
+    }
+    if !offset.is_finite() {
+        return Err(BeamError::InvalidProperty { name: "shear_centre_offset", value: offset.length() });
+    }
+    let (length, frame) = local_frame(a, b, lateral_axis)?;
+    let centre = DVec2::new(offset.dot(frame[1]), offset.dot(frame[2]));
+    let (k_local, m_local) = warping_local_matrices(length, section, gamma, centre, material);
+    let mut t = Mat::<f64>::zeros(WARPING_ELEMENT_DOFS, WARPING_ELEMENT_DOFS);
+    let rotation = rotation(&frame);
+    for i in 0..ELEMENT_DOFS {
+        for j in 0..ELEMENT_DOFS {
+            t[(i, j)] = rotation[(i, j)];
+        }
+    }
+    // The rates of twist are about the element's own axis: scalars.
+    t[(12, 12)] = 1.0;
+    t[(13, 13)] = 1.0;
+    Ok(BeamElement { stiffness: to_global(&k_local, &t), mass: to_global(&m_local, &t) })
+}
+
+/// Local DOF order of the warping element: (u, v, w, θx, θy, θz) at a and at
+/// b, then φ′ at a and at b.
+const TWIST: [usize; 4] = [3, 12, 9, 13];
+
+/// Local 14 × 14 stiffness and mass of the warping beam with its shear centre
+/// at `centre` = (y_s, z_s) from the centroid in the element's (y, z) axes.
+fn warping_local_matrices(
+    length: f64,
+    section: &BeamSection,
+    gamma: f64,
+    centre: DVec2,
+    material: &Material,
+) -> ([[f64; 14]; 14], [[f64; 14]; 14]) {
+    const N: usize = WARPING_ELEMENT_DOFS;
+    let (e, g, rho) = (material.youngs_modulus, material.shear_modulus(), material.density);
+    let s = section;
+    let l = length;
+    let (lateral, vertical) = bending_planes(section, material);
+
+    // Stiffness in the shear centre's displacements (v_s, w_s in place of v, w).
+    let mut k_s = [[0.0; N]; N];
+    let rod = e * s.area / l;
+    for (i, j, sign) in [(0, 0, 1.0), (0, 6, -1.0), (6, 0, -1.0), (6, 6, 1.0)] {
+        k_s[i][j] += sign * rod;
+    }
+    let mut add = |sub: &[[f64; 4]; 4], dofs: [usize; 4], signs: [f64; 4]| {
+        for i in 0..4 {
+            for j in 0..4 {
+                k_s[dofs[i]][dofs[j]] += signs[i] * signs[j] * sub[i][j];
+            }
+        }
+    };
+    add(&lateral.matrices(l).0, [1, 5, 7, 11], [1.0; 4]);
+    add(&vertical.matrices(l).0, [2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
+    let (ew, gj, l2, l3) = (e * gamma, g * s.torsion_constant, l * l, l * l * l);
+    let warping = [
+        [12.0, 6.0 * l, -12.0, 6.0 * l],
+        [6.0 * l, 4.0 * l2, -6.0 * l, 2.0 * l2],
+        [-12.0, -6.0 * l, 12.0, -6.0 * l],
+        [6.0 * l, 2.0 * l2, -6.0 * l, 4.0 * l2],
+    ]
+    .map(|row| row.map(|x| ew * x / l3));
+    let st_venant = [
+        [36.0, 3.0 * l, -36.0, 3.0 * l],
+        [3.0 * l, 4.0 * l2, -3.0 * l, -l2],
+        [-36.0, -3.0 * l, 36.0, -3.0 * l],
+        [3.0 * l, -l2, -3.0 * l, 4.0 * l2],
+    ]
+    .map(|row| row.map(|x| gj * x / (30.0 * l)));
+    add(&warping, TWIST, [1.0; 4]);
+    add(&st_venant, TWIST, [1.0; 4]);
+
+    // Each field of the element as a row over the 14 local DOFs at ξ = x/L.
+    let (ys, zs) = (centre.x, centre.y);
+    let fields = |xi: f64| -> [[f64; N]; 7] {
+        let mut out = [[0.0; N]; 7];
+        let [u, v, w, rot_z, rot_y, twist, rate] = &mut out;
+        u[0] = 1.0 - xi;
+        u[6] = xi;
+        // φ by Hermite cubics of (φ, φ′) at both ends, and φ′.
+        let h = hermite(xi, l);
+        let dh = hermite_slope(xi, l);
+        for (k, &d) in TWIST.iter().enumerate() {
+            twist[d] += h[k];
+            rate[d] += dh[k];
+        }
+        // v = v_s + z_s φ with v_s from the lateral plane's (v_s, θz) at the nodes,
+        // v_s,i = v_i − z_s θx,i; likewise w = w_s − y_s φ, w_s,i = w_i + y_s θx,i.
+        let (nv, nt) = lateral.shape(xi, l);
+        for (k, (&d, &sign)) in [1, 5, 7, 11].iter().zip(&[1.0, 1.0, 1.0, 1.0]).enumerate() {
+            v[d] += sign * nv[k];
+            rot_z[d] += sign * nt[k];
+        }
+        for (k, &x) in [3, 9].iter().enumerate() {
+            v[x] -= zs * nv[2 * k];
+            rot_z[x] -= zs * nt[2 * k];
+        }
+        let (nw, ny) = vertical.shape(xi, l);
+        for (k, (&d, &sign)) in [2, 4, 8, 10].iter().zip(&[1.0, -1.0, 1.0, -1.0]).enumerate() {
+            w[d] += sign * nw[k];
+            rot_y[d] += sign * ny[k];
+        }
+        for (k, &x) in [3, 9].iter().enumerate() {
+            w[x] += ys * nw[2 * k];
+            rot_y[x] += ys * ny[2 * k];
+        }
+        for d in 0..N {
+            v[d] += zs * twist[d];
+            w[d] -= ys * twist[d];
+        }
+        out
+    };
+    let inertia = [
+        rho * s.area,
+        rho * s.area,
+        rho * s.area,
+        rho * s.i_lateral,
+        rho * s.i_vertical,
+        rho * s.polar_inertia,
+        rho * gamma,
+    ];
+    let mut m = [[0.0; N]; N];
+    for (xi, weight) in gauss4_unit() {
+        for (field, &density) in fields(xi).iter().zip(&inertia) {
+            for i in 0..N {
+                for j in 0..N {
+                    m[i][j] += weight * l * density * field[i] * field[j];
+                }
+            }
+        }
+    }
+
+    // K = Tᵀ K_s T with (v_s, w_s) = (v − z_s θx, w + y_s θx) at each node.
+    let mut t = [[0.0; N]; N];
+    for (i, row) in t.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for (v, w, x) in [(1, 2, 3), (7, 8, 9)] {
+        t[v][x] = -zs;
+        t[w][x] = ys;
+    }
+    let mut k = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..N {
+            k[i][j] = (0..N).map(|p| t[p][i] * (0..N).map(|q| k_s[p][q] * t[q][j]).sum::<f64>()).sum();
+        }
+    }
+    (k, m)
+}
+
+/// Hermite cubics on an element of length `l` for (f, f′) at ξ = 0 and ξ = 1.
+fn hermite(xi: f64, l: f64) -> [f64; 4] {
+    let (x2, x3) = (xi * xi, xi * xi * xi);
+    [1.0 - 3.0 * x2 + 2.0 * x3, l * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, l * (x3 - x2)]
+}
+
+/// d/dx of [`hermite`].
+fn hermite_slope(xi: f64, l: f64) -> [f64; 4] {
+    let x2 = xi * xi;
+    [(6.0 * x2 - 6.0 * xi) / l, 1.0 - 4.0 * xi + 3.0 * x2, (6.0 * xi - 6.0 * x2) / l, 3.0 * x2 - 2.0 * xi]
+}
+
+/// 4-point Gauss–Legendre on [0, 1] (exact to degree 7): (ξ, weight).
+fn gauss4_unit() -> [(f64, f64); 4] {
+    let (a, b) = ((3.0 / 7.0 - 2.0 / 7.0 * 1.2f64.sqrt()).sqrt(), (3.0 / 7.0 + 2.0 / 7.0 * 1.2f64.sqrt()).sqrt());
+    let (wa, wb) = ((18.0 + 30f64.sqrt()) / 36.0, (18.0 - 30f64.sqrt()) / 36.0);
+    [(-b, wb), (-a, wa), (a, wa), (b, wb)].map(|(x, w)| (0.5 * (1.0 + x), 0.5 * w))
+}
+
+impl BendingPlane {
+    /// The static shape functions of (v₁, θ₁, v₂, θ₂) at ξ = x/L: the
+    /// displacement's (cubic) and the rotation's (quadratic), from which
+    /// `matrices` is integrated in closed form (Przemieniecki §11).
+    fn shape(&self, xi: f64, l: f64) -> ([f64; 4], [f64; 4]) {
+        let phi = 12.0 * self.flexural / (self.shear * l * l);
+        let c = 1.0 / (1.0 + phi);
+        let (x2, x3) = (xi * xi, xi * xi * xi);
+        let v = [
+            c * (1.0 - 3.0 * x2 + 2.0 * x3 + phi * (1.0 - xi)),
+            c * l * (xi - 2.0 * x2 + x3 + 0.5 * phi * (xi - x2)),
+            c * (3.0 * x2 - 2.0 * x3 + phi * xi),
+            c * l * (x3 - x2 + 0.5 * phi * (x2 - xi)),
+        ];
+        let theta = [
+            c * 6.0 * (x2 - xi) / l,
+            c * (1.0 - 4.0 * xi + 3.0 * x2 + phi * (1.0 - xi)),
+            -c * 6.0 * (x2 - xi) / l,
+            c * (3.0 * x2 - 2.0 * xi + phi * xi),
+        ];
+        (v, theta)
+    }
+}
+
 /// Adds an N-DOF sub-problem into the local 12 × 12 matrices at `dofs`, with
 /// each sub-problem DOF multiplied by `signs` (to flip rotation conventions).
 fn scatter<const N: usize>(
@@ -272,10 +508,10 @@ fn rotation(frame: &[DVec3; 3]) -> Mat<f64> {
 
 /// Tᵀ A T, symmetrised so that rounding leaves no asymmetry for the
 /// symmetric eigen solvers downstream.
-fn to_global(local: &[[f64; 12]; 12], t: &Mat<f64>) -> Mat<f64> {
-    let a = Mat::from_fn(ELEMENT_DOFS, ELEMENT_DOFS, |i, j| local[i][j]);
+fn to_global<const N: usize>(local: &[[f64; N]; N], t: &Mat<f64>) -> Mat<f64> {
+    let a = Mat::from_fn(N, N, |i, j| local[i][j]);
     let g = t.transpose() * &a * t;
-    Mat::from_fn(ELEMENT_DOFS, ELEMENT_DOFS, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]))
+    Mat::from_fn(N, N, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]))
 }
 
 #[cfg(test)]
@@ -662,5 +898,130 @@ pub(crate) mod tests {
             timoshenko_element(a, b, DVec3::Y, &s, &no_density),
             Err(BeamError::InvalidProperty { name: "density", .. })
         ));
+    }
+
+    /// CHN60's warping constant and shear centre (`section_warping`: Γ = 17 211 cm⁶, 36.2 mm below
+    /// the centroid), rounded.
+    fn chn60_warping() -> WarpingSection {
+        WarpingSection { warping_constant: 1.72e-8, shear_centre_offset: DVec3::new(0.0, 0.0, -0.0362) }
+    }
+
+    /// With the shear centre on the axis the warping element is the Timoshenko element plus the
+    /// warping torsion: the bending and axial blocks of both matrices equal the closed-form ones,
+    /// the mass here integrated numerically from the shape functions (an independent check of
+    /// both), and the twist has no coupling to them.
+    #[test]
+    fn warping_element_without_offset_is_timoshenko_outside_the_twist() {
+        let (a, b) = (DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.17, -0.16, 0.31));
+        let lateral = DVec3::new(0.2, 1.0, -0.1);
+        let (s, material) = (rail_section(), Material::default());
+        let centred = WarpingSection { shear_centre_offset: DVec3::ZERO, ..chn60_warping() };
+        let plain = timoshenko_element(a, b, lateral, &s, &material).unwrap();
+        let warped = warping_element(a, b, lateral, &s, &centred, &material).unwrap();
+        let (_, frame) = local_frame(a, b, lateral).unwrap();
+        // Rotations about the element axis at either node, in global axes: the twist DOFs.
+        let twist = |m: &Mat<f64>, i: usize, j: usize| -> f64 {
+            (0..3)
+                .map(|p| (0..3).map(|q| frame[0][p] * m[(6 * i + 3 + p, 6 * j + 3 + q)] * frame[0][q]).sum::<f64>())
+                .sum()
+        };
+        for (name, p, w) in [("stiffness", &plain.stiffness, &warped.stiffness), ("mass", &plain.mass, &warped.mass)] {
+            // Remove each matrix's own twist part, then compare the rest.
+            let strip = |m: &Mat<f64>| {
+                let mut out = m.subrows(0, ELEMENT_DOFS).subcols(0, ELEMENT_DOFS).to_owned();
+                for i in 0..2 {
+                    for j in 0..2 {
+                        let t = twist(m, i, j);
+                        for p in 0..3 {
+                            for q in 0..3 {
+                                out[(6 * i + 3 + p, 6 * j + 3 + q)] -= frame[0][p] * t * frame[0][q];
+                            }
+                        }
+                    }
+                }
+                out
+            };
+            let (ps, ws) = (strip(p), strip(w));
+            let error = (&ps - &ws).norm_max() / ps.norm_max();
+            assert!(error < 1e-12, "{name}: relative difference {error:e}");
+        }
+        // The twist block: Hermite torsion, St-Venant plus warping; a rigid twist costs nothing.
+        let rigid = Mat::from_fn(WARPING_ELEMENT_DOFS, 1, |i, _| match i {
+            3..=5 => frame[0][i - 3],
+            9..=11 => frame[0][i - 9],
+            _ => 0.0,
+        });
+        let force = &warped.stiffness * &rigid;
+        assert!(force.norm_max() < 1e-9 * warped.stiffness.norm_max(), "{:e}", force.norm_max());
+    }
+
+    /// Pinned–pinned (translations and twist held at the ends, warping free) 0.6 m rail in 12
+    /// elements, the model's 50 mm: the lateral and torsional modes of the first half-wave
+    /// against the closed form of the same theory. With v_s = V sin kx, θ = Θ cos kx,
+    /// φ = Φ sin kx (k = π/L) the energies above give, per unit of ∫sin², the 3 × 3 pencil
+    ///   K = [[κGA k², −κGA k, 0], [−κGA k, EI k² + κGA, 0], [0, 0, GJ k² + EΓ k⁴]],
+    ///   M = [[ρA, 0, ρA z_s], [0, ρI, 0], [ρA z_s, 0, ρ(A z_s² + I_p + Γ k²)]],
+    /// coupled only through the mass (the centroid moves by z_s φ beside the shear centre).
+    #[test]
+    fn pinned_pinned_lateral_torsion_matches_the_vlasov_closed_form() {
+        let (length, elements) = (0.6, 12);
+        let (s, material, warping) = (rail_section(), Material::default(), chn60_warping());
+        let nodes = elements + 1;
+        let n = 6 * nodes + nodes;
+        let (mut k, mut m) = (Mat::<f64>::zeros(n, n), Mat::<f64>::zeros(n, n));
+        for e in 0..elements {
+            let x = |i: usize| DVec3::X * (length * i as f64 / elements as f64);
+            let el = warping_element(x(e), x(e + 1), DVec3::Y, &s, &warping, &material).unwrap();
+            let dofs: Vec<usize> = (6 * e..6 * e + 12).chain([6 * nodes + e, 6 * nodes + e + 1]).collect();
+            for (i, &di) in dofs.iter().enumerate() {
+                for (j, &dj) in dofs.iter().enumerate() {
+                    k[(di, dj)] += el.stiffness[(i, j)];
+                    m[(di, dj)] += el.mass[(i, j)];
+                }
+            }
+        }
+        let fixed: Vec<usize> = [0, elements].iter().flat_map(|&node| (0..4).map(move |d| 6 * node + d)).collect();
+        let (values, phi) = constrained_modes(&k, &m, &fixed);
+        // Lateral–torsional modes: kinetic energy in v, θx, θz and the warping DOFs.
+        let family = |d: usize| d >= 6 * nodes || [1, 3, 5].contains(&(d % 6));
+        let fe: Vec<f64> = (0..values.len())
+            .filter(|&mode| {
+                let energy: f64 = (0..n)
+                    .filter(|&i| family(i))
+                    .flat_map(|i| (0..n).filter(|&j| family(j)).map(move |j| (i, j)))
+                    .map(|(i, j)| phi[(i, mode)] * m[(i, j)] * phi[(j, mode)])
+                    .sum();
+                energy > 0.5
+            })
+            .map(|mode| values[mode].sqrt() / (2.0 * PI))
+            .take(2)
+            .collect();
+        let (e, g, rho) = (material.youngs_modulus, material.shear_modulus(), material.density);
+        let (kw, zs) = (PI / length, warping.shear_centre_offset.z);
+        let kga = s.shear_coefficient_lateral * g * s.area;
+        let closed_k = Mat::from_fn(3, 3, |i, j| match (i, j) {
+            (0, 0) => kga * kw * kw,
+            (0, 1) | (1, 0) => -kga * kw,
+            (1, 1) => e * s.i_lateral * kw * kw + kga,
+            (2, 2) => g * s.torsion_constant * kw * kw + e * warping.warping_constant * kw.powi(4),
+            _ => 0.0,
+        });
+        let closed_m = Mat::from_fn(3, 3, |i, j| match (i, j) {
+            (0, 0) => rho * s.area,
+            (0, 2) | (2, 0) => rho * s.area * zs,
+            (1, 1) => rho * s.i_lateral,
+            (2, 2) => rho * (s.area * zs * zs + s.polar_inertia + warping.warping_constant * kw * kw),
+            _ => 0.0,
+        });
+        let (exact, _) = generalized_symmetric(&closed_k, &closed_m).unwrap();
+        for (mode, (&f, &w2)) in fe.iter().zip(&exact).enumerate() {
+            let exact = w2.sqrt() / (2.0 * PI);
+            let err = relative_error(f, exact);
+            println!(
+                "lateral-torsional mode {mode}: FE {f:.2} Hz, closed form {exact:.2} Hz, error {:+.4} %",
+                100.0 * err
+            );
+            assert!(err > -1e-9 && err < 5e-3, "mode {mode}: FE {f} Hz against {exact} Hz");
+        }
     }
 }
