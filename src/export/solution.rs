@@ -68,7 +68,7 @@ struct Geometry<'a> {
     /// Undeformed node positions, m.
     positions: Vec<[f64; 3]>,
     /// First DOF of each node: solid nodes own 3 (ux, uy, uz), beam nodes 6
-    /// (ux, uy, uz, rx, ry, rz).
+    /// (ux, uy, uz, rx, ry, rz); the rails' warping DOFs follow all of them.
     first_dof: &'a [usize],
     part: &'a [Part],
     /// Wheelset solids (node indices, ABAQUS C3D20 / C3D15 order as in
@@ -83,6 +83,9 @@ struct Geometry<'a> {
 struct RailGeometry<'a> {
     side: crate::solver::model::contact::Side,
     nodes: &'a [usize],
+    /// The warping DOF (rate of twist) of each beam node, parallel to
+    /// `nodes`; empty for Timoshenko rails.
+    warping_dofs: &'a [usize],
     /// The canted profile frame: profile y′ and z′ in global axes.
     lateral: [f64; 3],
     vertical: [f64; 3],
@@ -102,6 +105,7 @@ fn geometry(model: &Model) -> Geometry<'_> {
             .map(|r| RailGeometry {
                 side: r.side,
                 nodes: &r.nodes,
+                warping_dofs: &r.warping_dofs,
                 lateral: r.frame.lateral.to_array(),
                 vertical: r.frame.vertical.to_array(),
             })

@@ -15,7 +15,7 @@ use eframe::{egui, egui_wgpu};
 use crate::render::caption::mode_caption;
 use crate::render::ViewPreset;
 use crate::solver::analysis::stability::ComplexEigenvalue;
-use crate::solver::scenario::Scenario;
+use crate::solver::scenario::{RailBeam, Scenario};
 
 use super::action::{self, Action};
 use super::benchmark::{Benchmark, BenchmarkRun};
@@ -105,6 +105,11 @@ impl ViewerApp {
     /// μ of the solution shown.
     pub fn solved_mu(&self) -> Option<f64> {
         self.session.current().map(|s| s.parameters.mu)
+    }
+
+    /// The rails' beam theory of the solution shown.
+    pub fn solved_rail_beam(&self) -> Option<RailBeam> {
+        self.session.current().map(|s| s.scenario.track.rail_beam)
     }
 
     /// The eigenvalue of the mode drawn.

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use eframe::egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{wgpu, Harness};
+use railmodes::solver::scenario::RailBeam;
 use railmodes::viewer::{ViewerApp, ViewerOptions};
 
 const SMALL: [&str; 5] = [
@@ -90,6 +91,21 @@ fn mu_slider_resolves_row_selection_changes_the_mode_and_a_failed_solve_keeps_th
     assert!(error.contains("cutoff"), "{error}");
     assert!(h.query_by_label_contains("solve failed").is_some(), "the error is on screen");
     assert_eq!(h.state().table(), second, "the last good table stays");
+}
+
+/// The rails' beam theory is a choice in the parameters panel: choosing
+/// Timoshenko rails re-solves with new normal modes, and the table changes.
+#[test]
+fn choosing_timoshenko_rails_resolves_with_new_normal_modes() {
+    let mut h = harness();
+    step_until(&mut h, "the first solution", |app| app.solved_rail_beam().is_some() && !app.busy());
+    assert_eq!(h.state().solved_rail_beam(), Some(RailBeam::Vlasov), "the shipped scenarios use Vlasov rails");
+    let first = h.state().table();
+    h.get_by_label("Timoshenko rails").click();
+    step_until(&mut h, "the re-solve with Timoshenko rails", |app| {
+        app.solved_rail_beam() == Some(RailBeam::Timoshenko) && !app.busy()
+    });
+    assert_ne!(h.state().table(), first, "the table must change with the rails' torsion");
 }
 
 /// The teaching preset: one click hides the side panels and shows the

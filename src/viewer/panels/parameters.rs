@@ -5,6 +5,7 @@
 use eframe::egui;
 
 use crate::render::{ColourBy, ViewPreset};
+use crate::solver::scenario::RailBeam;
 use crate::viewer::action::Action;
 use crate::viewer::session::{Session, SessionAction};
 use crate::viewer::view3d::{Display, GROWTH_CYCLES};
@@ -16,8 +17,9 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, display: &Display) -> Vec<Action
     actions
 }
 
-/// The solve's parameters: friction and damping re-solve at once, stiffness
-/// and cutoff (which redo the normal modes) when the drag ends.
+/// The solve's parameters: friction and damping re-solve at once, stiffness,
+/// cutoff and the rails' beam theory (which redo the normal modes) when the
+/// drag ends or the choice is made.
 fn scenario(ui: &mut egui::Ui, session: &Session) -> Vec<Action> {
     ui.heading("Parameters");
     let mut resolve = false;
@@ -64,6 +66,20 @@ fn scenario(ui: &mut egui::Ui, session: &Session) -> Vec<Action> {
         resolve |= ui.add(egui::Slider::new(&mut s.sleeper.c_l, 0.0..=2e5)).changed();
         ui.end_row();
         structural(ui, "mode cutoff [Hz]", &mut s.analysis.cutoff_hz, 1300.0..=4000.0, false);
+        // The beam theory of the rails: warping stiffens their torsion (new normal modes; the
+        // wheelset's reduction is reused).
+        ui.label("rails");
+        ui.horizontal(|ui| {
+            for (beam, name) in [(RailBeam::Vlasov, "Vlasov rails"), (RailBeam::Timoshenko, "Timoshenko rails")] {
+                rebuild |= ui.radio_value(&mut s.track.rail_beam, beam, name).changed();
+            }
+        })
+        .response
+        .on_hover_text(
+            "Vlasov: bending about the shear centre, 36 mm below the centroid, and warping torsion. \
+             Timoshenko: shear centre at the centroid, no warping.",
+        );
+        ui.end_row();
         ui.label("band [Hz]");
         ui.horizontal(|ui| {
             let min = ui.label("min");
