@@ -166,9 +166,9 @@ fn local_matrices(length: f64, section: &BeamSection, material: &Material) -> ([
 
     let (lateral, vertical) = bending_planes(section, material);
     let (bend_k, bend_m) = lateral.matrices(length);
-    scatter(&mut k, &mut m, &bend_k, &bend_m, [1, 5, 7, 11], [1.0; 4]);
+    scatter(&mut k, &mut m, &bend_k, &bend_m, LATERAL_PLANE.0, LATERAL_PLANE.1);
     let (bend_k, bend_m) = vertical.matrices(length);
-    scatter(&mut k, &mut m, &bend_k, &bend_m, [2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
+    scatter(&mut k, &mut m, &bend_k, &bend_m, VERTICAL_PLANE.0, VERTICAL_PLANE.1);
 
     (k, m)
 }
@@ -308,6 +308,12 @@ pub fn warping_element(
     Ok(BeamElement { stiffness: to_global(&k_local, &t), mass: to_global(&m_local, &t) })
 }
 
+/// Each bending plane's DOFs (displacement, rotation at node a, then at b) in
+/// the local order, with the rotation's sign against the plane's θ = v′ − γ:
+/// lateral (v, θz); vertical (w, −θy), a positive θy tilting x towards −z.
+const LATERAL_PLANE: ([usize; 4], [f64; 4]) = ([1, 5, 7, 11], [1.0; 4]);
+const VERTICAL_PLANE: ([usize; 4], [f64; 4]) = ([2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
+
 /// Local DOF order of the warping element: (u, v, w, θx, θy, θz) at a and at
 /// b, then φ′ at a and at b.
 const TWIST: [usize; 4] = [3, 12, 9, 13];
@@ -340,8 +346,8 @@ fn warping_local_matrices(
             }
         }
     };
-    add(&lateral.matrices(l).0, [1, 5, 7, 11], [1.0; 4]);
-    add(&vertical.matrices(l).0, [2, 4, 8, 10], [1.0, -1.0, 1.0, -1.0]);
+    add(&lateral.matrices(l).0, LATERAL_PLANE.0, LATERAL_PLANE.1);
+    add(&vertical.matrices(l).0, VERTICAL_PLANE.0, VERTICAL_PLANE.1);
     let (ew, gj, l2, l3) = (e * gamma, g * s.torsion_constant, l * l, l * l * l);
     let warping = [
         [12.0, 6.0 * l, -12.0, 6.0 * l],
@@ -376,24 +382,21 @@ fn warping_local_matrices(
         }
         // v = v_s + z_s φ with v_s from the lateral plane's (v_s, θz) at the nodes,
         // v_s,i = v_i − z_s θx,i; likewise w = w_s − y_s φ, w_s,i = w_i + y_s θx,i.
-        let (nv, nt) = lateral.shape(xi, l);
-        for (k, (&d, &sign)) in [1, 5, 7, 11].iter().zip(&[1.0, 1.0, 1.0, 1.0]).enumerate() {
-            v[d] += sign * nv[k];
-            rot_z[d] += sign * nt[k];
-        }
-        for (k, &x) in [3, 9].iter().enumerate() {
-            v[x] -= zs * nv[2 * k];
-            rot_z[x] -= zs * nt[2 * k];
-        }
-        let (nw, ny) = vertical.shape(xi, l);
-        for (k, (&d, &sign)) in [2, 4, 8, 10].iter().zip(&[1.0, -1.0, 1.0, -1.0]).enumerate() {
-            w[d] += sign * nw[k];
-            rot_y[d] += sign * ny[k];
-        }
-        for (k, &x) in [3, 9].iter().enumerate() {
-            w[x] += ys * nw[2 * k];
-            rot_y[x] += ys * ny[2 * k];
-        }
+        let plane = |p: &BendingPlane, (dofs, signs): ([usize; 4], [f64; 4]), shift: f64| {
+            let (displacement, rotation) = p.shape(xi, l);
+            let (mut d_row, mut r_row) = ([0.0; N], [0.0; N]);
+            for k in 0..4 {
+                d_row[dofs[k]] += signs[k] * displacement[k];
+                r_row[dofs[k]] += signs[k] * rotation[k];
+            }
+            for (k, x) in [3, 9].into_iter().enumerate() {
+                d_row[x] += shift * displacement[2 * k];
+                r_row[x] += shift * rotation[2 * k];
+            }
+            (d_row, r_row)
+        };
+        (*v, *rot_z) = plane(&lateral, LATERAL_PLANE, -zs);
+        (*w, *rot_y) = plane(&vertical, VERTICAL_PLANE, ys);
         for d in 0..N {
             v[d] += zs * twist[d];
             w[d] -= ys * twist[d];
