@@ -30,6 +30,16 @@
 //! The roots are checked against the traces of Λ + b̃ d̃ᵀ and every pair by its
 //! backward error on the pencil itself; a failed check returns `None`.
 //!
+//! ## Real arithmetic where the pencil is real
+//! The companion matrix is real, so its poles and the base's vectors come in
+//! conjugate pairs (made exact once per base), and so do the terms
+//! d̃ᵀ_j ⊗ b̃_j. Each evaluation of E sums over one pole of each pair with
+//! real coefficients (Re and Im of the term, [`pair_weights`]), all of a
+//! sweep's points in one real matrix product (`pole_sums`); the vectors
+//! X y and C₀ η are real products too. On the curved damped model
+//! (k = 852) that took a μ re-solve from 4.2 to 1.7–2.1 times the undamped
+//! one (`railmodes bench`).
+//!
 //! ## What the base's QR leaves to fix
 //! Everything above assumes Z exact. faer's balanced QR gives the base's
 //! eigenvalues to round-off, but on the curved damped model (k = 1036) two
@@ -48,8 +58,9 @@ use faer::linalg::solvers::Solve;
 use faer::{c64, Col, Mat};
 use rayon::prelude::*;
 
-use super::aberth::{self, Scales, FLOOR, START_GAP, START_OFFSET};
+use super::aberth::{self, Repulsion, Scales, FLOOR, START_GAP, START_OFFSET};
 use super::dense::{companion, inverse_iteration, Balanced};
+use super::pole_sums::{PointSums, PoleSums, Weights};
 use super::{check_traces, QepError, Spectrum};
 
 /// The stagnation floor of the iteration, relative to the largest |λ_j|: the
@@ -83,6 +94,13 @@ struct DiagonalBase {
     norm: Vec<c64>,
     /// max_j ‖ℓ_j‖ ‖z_j‖ / |n_j|.
     condition: f64,
+    /// One pole of each conjugate pair (Im λ > 0) with its partner, then
+    /// the real ones: the companion matrix is real, and the base is made
+    /// exactly closed under conjugation (x of λ̄_j = x̄_j).
+    representatives: Vec<(usize, Option<usize>)>,
+    /// [Re X_P, Im X_P] of the pairs' representatives P, k × 2|P|: with the
+    /// conjugates, X y is a real product (see `Change::eigenvectors`).
+    pair_parts: Mat<f64>,
     /// How many of the QR's vectors `repair_vectors` recomputed, in what time.
     repaired: (usize, std::time::Duration),
 }
@@ -117,8 +135,16 @@ struct Change<'c> {
     coupling: &'c DampedPencil,
     r: usize,
     m: usize,
-    /// Per j the r × r term d̃ᵀ_j ⊗ b̃_j, row-major.
-    terms: Vec<c64>,
+    /// The sums that E and E' are made of, over the base's representatives
+    /// (see [`pair_weights`]): per representative j the r × r term
+    /// T_j = d̃ᵀ_j ⊗ b̃_j (row-major; a pair's other pole has T̄_j), then 1
+    /// (for Σ_j 1/(λ − λ_j)); the columns Re T_j, then Im T_j.
+    sums: PoleSums,
+    /// The representatives' λ (real and imaginary parts) and whether each
+    /// stands for a pair (1) or a real pole (0).
+    poles_re: Vec<f64>,
+    poles_im: Vec<f64>,
+    paired: Vec<f64>,
     /// b̃, 2k × r, and d̃ᵀ, r × 2k (for the eigenvectors).
     b: Mat<c64>,
     d: Mat<c64>,
@@ -164,6 +190,24 @@ impl DiagonalBase {
         for cluster in clusters(&lambda, CLUSTER * largest.sqrt()) {
             biorthogonalise(&cluster, &lambda, &mut x, &mut damped_x)?;
         }
+        let pairs = conjugate_pairs(&lambda)?;
+        for &(j, partner) in &pairs {
+            if let Some(o) = partner {
+                for i in 0..k {
+                    x[(i, o)] = x[(i, j)].conj();
+                    damped_x[(i, o)] = damped_x[(i, j)].conj();
+                }
+            }
+        }
+        let paired: Vec<usize> = pairs.iter().filter(|(_, partner)| partner.is_some()).map(|&(j, _)| j).collect();
+        let pair_parts = Mat::from_fn(k, 2 * paired.len(), |i, c| {
+            let xi = x[(i, paired[c % paired.len()])];
+            if c < paired.len() {
+                xi.re
+            } else {
+                xi.im
+            }
+        });
         let mut norm = Vec::with_capacity(2 * k);
         let mut condition = 0.0f64;
         for j in 0..2 * k {
@@ -187,6 +231,8 @@ impl DiagonalBase {
             damped_x,
             norm,
             condition,
+            representatives: pairs,
+            pair_parts,
             repaired,
         })
     }
@@ -194,6 +240,24 @@ impl DiagonalBase {
     fn size(&self) -> usize {
         self.omega2.len()
     }
+}
+
+/// Each eigenvalue with Im λ > 0 with the index of its conjugate, and each
+/// real one alone; an error if the spectrum is not exactly closed under
+/// conjugation (a real matrix's QR pairs its complex eigenvalues exactly).
+fn conjugate_pairs(lambda: &[c64]) -> Result<Vec<(usize, Option<usize>)>, QepError> {
+    let by_value = |a: &usize, b: &usize, sign: f64| {
+        lambda[*a].re.total_cmp(&lambda[*b].re).then((sign * lambda[*a].im).total_cmp(&(sign * lambda[*b].im)))
+    };
+    let mut upper: Vec<usize> = (0..lambda.len()).filter(|&j| lambda[j].im > 0.0).collect();
+    let mut lower: Vec<usize> = (0..lambda.len()).filter(|&j| lambda[j].im < 0.0).collect();
+    upper.sort_by(|a, b| by_value(a, b, 1.0));
+    lower.sort_by(|a, b| by_value(a, b, -1.0));
+    if upper.len() != lower.len() || upper.iter().zip(&lower).any(|(&u, &l)| lambda[l] != lambda[u].conj()) {
+        return Err(QepError::NotConverged("the base's eigenvalues are not closed under conjugation".into()));
+    }
+    let real = (0..lambda.len()).filter(|&j| lambda[j].im == 0.0).map(|j| (j, None));
+    Ok(upper.into_iter().zip(lower).map(|(u, l)| (u, Some(l))).chain(real).collect())
 }
 
 /// A base vector whose residual ‖Q₀(λ_j) x_j‖ / (|λ_j|² + |λ_j| ‖C₀‖ + ω²_max)
@@ -522,25 +586,32 @@ impl DampedPencil {
                 -l * slope[c - m] * self.fx[(c - m, j)]
             }
         });
-        let mut terms = Vec::with_capacity(2 * k * r * r);
-        let mut diagonal = Vec::with_capacity(2 * k);
-        for j in 0..2 * k {
-            let mut dj = c64::new(0.0, 0.0);
-            for a in 0..r {
-                for c in 0..r {
-                    terms.push(d[(a, j)] * b[(j, c)]);
-                }
-                dj += b[(j, a)] * d[(a, j)];
+        let diagonal: Vec<c64> = (0..2 * k).map(|j| (0..r).map(|a| b[(j, a)] * d[(a, j)]).sum()).collect();
+        let representatives = &base.representatives;
+        let groups = representatives.len();
+        let coefficients = Mat::from_fn(r * r + 1, 2 * groups, |p, column| {
+            let (g, imaginary) = (column % groups, column >= groups);
+            let j = representatives[g].0;
+            if p == r * r {
+                return if imaginary { 0.0 } else { 1.0 };
             }
-            diagonal.push(dj);
-        }
+            let term = d[(p / r, j)] * b[(j, p % r)];
+            if imaginary {
+                term.im
+            } else {
+                term.re
+            }
+        });
         let small = &d * &b;
         let scale = base.lambda.iter().fold(0.0f64, |a, l| a.max(l.norm()));
         Some(Change {
             coupling: self,
             r,
             m,
-            terms,
+            sums: PoleSums::new(coefficients),
+            poles_re: representatives.iter().map(|&(j, _)| base.lambda[j].re).collect(),
+            poles_im: representatives.iter().map(|&(j, _)| base.lambda[j].im).collect(),
+            paired: representatives.iter().map(|&(_, partner)| f64::from(u8::from(partner.is_some()))).collect(),
             b,
             d,
             diagonal,
@@ -557,37 +628,37 @@ impl Change<'_> {
         &self.coupling.base
     }
 
-    /// E(λ), E'(λ) and Σ_j 1/(λ − λ_j).
-    fn at(&self, l: c64) -> (Mat<c64>, Mat<c64>, c64) {
+    /// E, E' and Σ_j 1/(λ − λ_j) at each of `points`.
+    fn at(&self, points: &[c64]) -> Vec<(Mat<c64>, Mat<c64>, c64)> {
         let r = self.r;
-        let block = r * r;
-        let zero = c64::new(0.0, 0.0);
-        let (mut e1, mut e2) = (vec![zero; block], vec![zero; block]);
-        let mut poles = zero;
-        for (lj, terms) in self.base().lambda.iter().zip(self.terms.chunks_exact(block)) {
-            let t = c64::new(1.0, 0.0) / (l - lj);
-            let t2 = t * t;
-            poles += t;
-            for p in 0..block {
-                e1[p] += t * terms[p];
-                e2[p] += t2 * terms[p];
-            }
-        }
-        let e = Mat::from_fn(r, r, |a, c| if a == c { c64::new(1.0, 0.0) } else { zero } - e1[a * r + c]);
-        let de = Mat::from_fn(r, r, |a, c| e2[a * r + c]);
-        (e, de, poles)
+        let weights = |l: c64, rows: Weights<'_>| pair_weights(l, &self.poles_re, &self.poles_im, &self.paired, rows);
+        self.sums
+            .at(points, weights)
+            .into_iter()
+            .map(|PointSums { first, second }| {
+                let one = |a: usize, c: usize| c64::new(f64::from(u8::from(a == c)), 0.0);
+                let e = Mat::from_fn(r, r, |a, c| one(a, c) - first[a * r + c]);
+                let de = Mat::from_fn(r, r, |a, c| second[a * r + c]);
+                (e, de, first[r * r])
+            })
+            .collect()
     }
 
-    /// f'/f = Σ_j 1/(λ − λ_j) + tr(E⁻¹ E').
-    fn log_derivative(&self, l: c64) -> c64 {
-        let (e, de, poles) = self.at(l);
-        let x = e.partial_piv_lu().solve(&de);
-        (0..self.r).map(|a| x[(a, a)]).sum::<c64>() + poles
+    /// f'/f = Σ_j 1/(λ − λ_j) + tr(E⁻¹ E') at each of `points`.
+    fn log_derivatives(&self, points: &[c64]) -> Vec<c64> {
+        self.at(points)
+            .into_par_iter()
+            .map(|(e, de, poles)| {
+                let x = e.partial_piv_lu().solve(&de);
+                (0..self.r).map(|a| x[(a, a)]).sum::<c64>() + poles
+            })
+            .collect()
     }
 
-    /// The Aberth correction of root i.
-    fn correction(&self, z: &[c64], i: usize) -> c64 {
-        aberth::correction(self.log_derivative(z[i]), z, i)
+    /// The Aberth corrections of the active roots.
+    fn corrections(&self, z: &[c64], active: &[usize]) -> Vec<c64> {
+        let points: Vec<c64> = active.iter().map(|&i| z[i]).collect();
+        aberth::corrections(self.log_derivatives(&points), z, active)
     }
 
     /// First-order start points λ_j + (b̃ d̃ᵀ)_jj, nudged apart where they
@@ -596,12 +667,10 @@ impl Change<'_> {
         let lambda = &self.base().lambda;
         let first: Vec<c64> = lambda.iter().zip(&self.diagonal).map(|(l, d)| l + d).collect();
         let floor = FLOOR * self.scale;
+        let gaps = aberth::nearest_distances(&first);
         (0..first.len())
             .map(|j| {
-                let gap = (0..first.len())
-                    .filter(|&o| o != j)
-                    .map(|o| (first[o] - first[j]).norm())
-                    .fold(f64::INFINITY, f64::min);
+                let gap = gaps[j];
                 let mut offset = START_OFFSET * (first[j].norm() + floor);
                 if gap > 0.0 {
                     offset = offset.min(START_GAP * gap);
@@ -623,7 +692,7 @@ impl Change<'_> {
         if let Some(z) = (!sloped).then(|| self.conjugate_roots(scales)).flatten().filter(|z| self.matches_traces(z)) {
             return Some(z);
         }
-        let z = aberth::roots(self.start_points(), scales, |z, i| self.correction(z, i))?;
+        let z = aberth::roots(self.start_points(), scales, |z, active| self.corrections(z, active))?;
         self.matches_traces(&z).then_some(z)
     }
 
@@ -657,17 +726,21 @@ impl Change<'_> {
             .chain(real.iter().map(|&j| c64::new(start[j].re, 0.0)))
             .chain((0..rigid).flat_map(|q| [1.0, -1.0].map(|sign| c64::new(sign * near_zero * (q + 1) as f64, 0.0))))
             .collect();
-        let one = c64::new(1.0, 0.0);
-        let z = aberth::roots(points, scales, |z, i| {
-            let repulsion: c64 =
-                z.iter().enumerate().filter(|&(o, _)| o != i).map(|(_, &zo)| one / (z[i] - zo)).sum::<c64>()
-                    + z[..u].iter().map(|zo| one / (z[i] - zo.conj())).sum::<c64>();
-            let w = aberth::correction_from(self.log_derivative(z[i]), repulsion);
-            if i < u {
-                w
-            } else {
-                c64::new(w.re, 0.0)
-            }
+        let z = aberth::roots(points, scales, |z, active| {
+            let points: Vec<c64> = active.iter().map(|&i| z[i]).collect();
+            let repulsion = Repulsion::new(z);
+            self.log_derivatives(&points)
+                .into_par_iter()
+                .zip(active)
+                .map(|(log_derivative, &i)| {
+                    let w = aberth::correction_from(log_derivative, repulsion.at(i) + repulsion.conjugates(i, u));
+                    if i < u {
+                        w
+                    } else {
+                        c64::new(w.re, 0.0)
+                    }
+                })
+                .collect()
         })?;
         Some(z[..u].iter().flat_map(|&l| [l, l.conj()]).chain(z[u..].iter().copied()).collect())
     }
@@ -705,7 +778,7 @@ impl Change<'_> {
                 let distance = |j: usize| (base.lambda[j] - l).norm();
                 let nearest = (0..n).min_by(|&a, &b| distance(a).total_cmp(&distance(b)))?;
                 let d_inv: Vec<c64> = base.lambda.iter().map(|lj| c64::new(1.0, 0.0) / (lj - sigma)).collect();
-                let lu = self.at(sigma).0.partial_piv_lu();
+                let lu = self.at(&[sigma]).swap_remove(0).0.partial_piv_lu();
                 let mut y: Vec<c64> =
                     (0..n).map(|j| c64::new(f64::from(j == nearest) + 1e-3 / (1.0 + j as f64), 0.0)).collect();
                 for _ in 0..2 {
@@ -725,12 +798,31 @@ impl Change<'_> {
             })
             .collect();
         let weights: Vec<Vec<c64>> = weights.into_iter().collect::<Option<_>>()?;
-        let y = Mat::from_fn(n, roots.len(), |j, v| weights[v][j]);
-        let eta = &base.x * &y;
-        (0..roots.len())
+        // X y with x_o = x̄_j for each pair (j, o): x_j y_j + x̄_j y_o =
+        // Re x_j (y_j + y_o) + i Im x_j (y_j − y_o), one real product for
+        // all roots (half the complex product's work); the real poles' terms
+        // are added to it.
+        let (pairs, singles): (Vec<_>, Vec<_>) = base.representatives.iter().partition(|(_, o)| o.is_some());
+        let (p, count) = (pairs.len(), roots.len());
+        let coordinates = Mat::from_fn(2 * p, 2 * count, |row, c| {
+            let (j, o) = pairs[row % p];
+            let (y_j, y_o) = (weights[c % count][j], weights[c % count][o.expect("a pair")]);
+            match (row < p, c < count) {
+                (true, true) => (y_j + y_o).re,
+                (true, false) => (y_j + y_o).im,
+                (false, true) => -(y_j - y_o).im,
+                (false, false) => (y_j - y_o).re,
+            }
+        });
+        let parts = &base.pair_parts * &coordinates;
+        (0..count)
             .map(|v| {
-                let norm = eta.col(v).norm_l2();
-                (norm.is_finite() && norm > 0.0).then(|| Col::from_fn(eta.nrows(), |i| eta[(i, v)] / norm))
+                let eta = Col::from_fn(base.size(), |i| {
+                    let single: c64 = singles.iter().map(|&(j, _)| base.x[(i, j)] * weights[v][j]).sum();
+                    c64::new(parts[(i, v)], parts[(i, count + v)]) + single
+                });
+                let norm = eta.norm_l2();
+                (norm.is_finite() && norm > 0.0).then(|| Col::from_fn(eta.nrows(), |i| eta[i] / norm))
             })
             .collect()
     }
@@ -745,13 +837,17 @@ impl Change<'_> {
         let (k, m) = (base.size(), self.m);
         let eta = Mat::from_fn(k, pairs.len(), |i, v| pairs[v].1[i]);
         let complex = |a: &Mat<f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| c64::new(a[(i, j)], 0.0));
-        let c0_eta = complex(&base.damping) * &eta;
+        // C₀ η as a real product on [Re η, Im η] (C₀ is real).
+        let count = pairs.len();
+        let parts = Mat::from_fn(k, 2 * count, |i, c| if c < count { eta[(i, c)].re } else { eta[(i, c - count)].im });
+        let c0_parts = &base.damping * &parts;
+        let c0_eta = Mat::from_fn(k, count, |i, v| c64::new(c0_parts[(i, v)], c0_parts[(i, count + v)]));
         let (rm, rc, rk) =
             (complex(&c.rows_mass) * &eta, complex(&c.rows_damping) * &eta, complex(&c.rows_stiffness) * &eta);
         let f_eta = complex(&c.influence.transpose().to_owned()) * &eta;
         let norms = self.frobenius_norms();
         pairs
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(v, (l, x))| {
                 let l2 = l * l;
@@ -772,28 +868,50 @@ impl Change<'_> {
             .collect()
     }
 
-    /// ‖M‖_F, ‖C‖_F, ‖K‖_F of the pencil, formed densely (O(k² m)).
+    /// ‖M‖_F, ‖C‖_F, ‖K‖_F of the pencil, formed densely (O(k² m), as
+    /// matrix products).
     fn frobenius_norms(&self) -> [f64; 3] {
         let (base, c) = (self.base(), self.coupling);
         let (k, m) = (base.size(), self.m);
-        let u = |i: usize, a: usize| c.influence[(i, a)] * self.gain[a];
-        let norm = |entry: &dyn Fn(usize, usize) -> f64| {
-            (0..k).flat_map(|i| (0..k).map(move |j| (i, j))).map(|(i, j)| entry(i, j).powi(2)).sum::<f64>().sqrt()
-        };
-        let identity = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
-        let mass = norm(&|i, j| identity(i, j) - (0..m).map(|a| u(i, a) * c.rows_mass[(a, j)]).sum::<f64>());
-        let damping = norm(&|i, j| {
-            base.damping[(i, j)]
-                + (0..m)
-                    .map(|a| {
-                        c.influence[(i, a)] * self.slope[a] * c.influence[(j, a)] - u(i, a) * c.rows_damping[(a, j)]
-                    })
-                    .sum::<f64>()
-        });
-        let stiffness = norm(&|i, j| {
-            identity(i, j) * base.omega2[i] - (0..m).map(|a| u(i, a) * c.rows_stiffness[(a, j)]).sum::<f64>()
-        });
-        [mass, damping, stiffness]
+        let u = Mat::from_fn(k, m, |i, a| c.influence[(i, a)] * self.gain[a]);
+        let slipping = Mat::from_fn(k, m, |i, a| c.influence[(i, a)] * self.slope[a]);
+        let diagonal = |d: &dyn Fn(usize) -> f64| Mat::from_fn(k, k, |i, j| if i == j { d(i) } else { 0.0 });
+        let mass = diagonal(&|_| 1.0) - &u * &c.rows_mass;
+        let damping = &base.damping + &slipping * c.influence.transpose() - &u * &c.rows_damping;
+        let stiffness = diagonal(&|i| base.omega2[i]) - &u * &c.rows_stiffness;
+        [mass.norm_l2(), damping.norm_l2(), stiffness.norm_l2()]
+    }
+}
+
+/// A point λ's weights for the representatives' sums: with t = 1/(λ − λ_j)
+/// and u = 1/(λ − λ̄_j), a pair's two terms T_j t + T̄_j u are
+/// Re T_j (t + u) + Im T_j i(t − u), and a real pole's T_j t is
+/// Re T_j t + Im T_j i t (`paired` 0); the same with t², u² for E'. The
+/// weights of the Re T_j columns come first, then those of the Im T_j
+/// columns; a plain loop over slices that the compiler vectorises.
+fn pair_weights(l: c64, re: &[f64], im: &[f64], paired: &[f64], rows: Weights<'_>) {
+    let g = re.len();
+    let (im, paired) = (&im[..g], &paired[..g]);
+    let [(on_re, on_im), (on_re_im, on_im_im), (on_re2, on_im2), (on_re2_im, on_im2_im)] = rows.map(|row| {
+        let (on_re, on_im) = row.split_at_mut(g);
+        (on_re, &mut on_im[..g])
+    });
+    let (on_re_im, on_re2, on_re2_im) = (&mut on_re_im[..g], &mut on_re2[..g], &mut on_re2_im[..g]);
+    for j in 0..g {
+        let (dr, di, ei) = (l.re - re[j], l.im - im[j], l.im + im[j]);
+        let (it, iu) = (1.0 / (dr * dr + di * di), 1.0 / (dr * dr + ei * ei));
+        let (tr, ti, ur, ui) = (dr * it, -di * it, dr * iu, -ei * iu);
+        let (t2r, t2i, u2r, u2i) = (tr * tr - ti * ti, 2.0 * tr * ti, ur * ur - ui * ui, 2.0 * ur * ui);
+        let s = paired[j];
+        // Re and Im of t + s u (on Re T_j) and of i(t − s u) (on Im T_j).
+        on_re[j] = tr + s * ur;
+        on_re_im[j] = ti + s * ui;
+        on_im[j] = s * ui - ti;
+        on_im_im[j] = tr - s * ur;
+        on_re2[j] = t2r + s * u2r;
+        on_re2_im[j] = t2i + s * u2i;
+        on_im2[j] = s * u2i - t2i;
+        on_im2_im[j] = t2r - s * u2r;
     }
 }
 

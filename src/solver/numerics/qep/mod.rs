@@ -11,6 +11,7 @@
 mod aberth;
 pub mod dense;
 pub mod diagonal;
+mod pole_sums;
 pub mod secular;
 
 use faer::{c64, Col, Mat};

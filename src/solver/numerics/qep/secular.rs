@@ -28,6 +28,7 @@ use faer::{c64, Col, Mat};
 use rayon::prelude::*;
 
 use super::aberth::{self, Scales, FLOOR, START_GAP, START_OFFSET};
+use super::pole_sums::{reciprocals, PointSums, PoleSums};
 use super::{check_traces, Spectrum, RESIDUAL_TOLERANCE};
 
 /// A vector with a backward error above this is refined by inverse iteration
@@ -58,14 +59,18 @@ struct Secular<'p> {
     /// V = [U, F], k × r.
     v: Mat<f64>,
     e0: Mat<f64>,
-    /// Per j the m × r top block of G_j, then (with a slope) the m × r
-    /// bottom block of B_j, row-major.
-    terms: Vec<f64>,
+    /// The sums over the modes that E and E' are made of: per mode j the
+    /// m × r top block of G_j, then (with a slope) the m × r bottom block of
+    /// B_j, row-major, then 1 (for Σ_j t_j), against t_j = 1/(s + ω_j²).
+    sums: PoleSums,
+    /// The poles −ω_j² of t_j, and their imaginary parts (zero).
+    poles: Vec<f64>,
+    poles_im: Vec<f64>,
     scale: f64,
 }
 
-/// The sums over the modes that E(λ) and its derivative are made of (see
-/// `Secular::sums`).
+/// The sums over the modes at one s: Σ_j X_j t_j and Σ_j X_j t_j² for the G
+/// and B blocks (row-major m × r), and Σ_j t_j.
 struct Sums {
     g1: Vec<c64>,
     g2: Vec<c64>,
@@ -188,21 +193,30 @@ impl LowRankPencil {
         if pivots.iter().any(|&p| !(p > SINGULAR_MASS * largest)) {
             return None;
         }
-        let mut terms = Vec::with_capacity(k * r * r);
-        for j in 0..k {
-            for a in 0..m {
-                let row = self.rows_stiffness[(a, j)] - self.omega2[j] * self.rows_mass[(a, j)];
-                terms.extend((0..r).map(|b| row * v[(j, b)]));
+        let per_mode = if self.slope.is_some() { 2 * m * r } else { m * r };
+        let coefficients = Mat::from_fn(per_mode + 1, k, |p, j| {
+            if p == per_mode {
+                return 1.0;
             }
-            if let Some((f, slope)) = &self.slope {
-                for a in 0..m {
-                    let row = -slope[a] * f[(j, a)];
-                    terms.extend((0..r).map(|b| row * v[(j, b)]));
-                }
-            }
-        }
+            let (a, b) = (p / r, p % r);
+            let row = match &self.slope {
+                Some((f, slope)) if a >= m => -slope[a - m] * f[(j, a - m)],
+                _ => self.rows_stiffness[(a, j)] - self.omega2[j] * self.rows_mass[(a, j)],
+            };
+            row * v[(j, b)]
+        });
         let scale = self.omega2.iter().fold(0.0f64, |a, w| a.max(w.abs())).sqrt();
-        Some(Secular { pencil: self, m, r, v, e0, terms, scale })
+        Some(Secular {
+            pencil: self,
+            m,
+            r,
+            v,
+            e0,
+            sums: PoleSums::new(coefficients),
+            poles: self.omega2.iter().map(|w| -w).collect(),
+            poles_im: vec![0.0; k],
+            scale,
+        })
     }
 
     /// ‖M_p‖_F, ‖C_p‖_F and ‖K_p‖_F from the factors, O(k m²):
@@ -256,41 +270,32 @@ impl LowRankPencil {
 }
 
 impl Secular<'_> {
-    /// Σ_j X_j t_j and Σ_j X_j t_j² for the G and B blocks, and Σ_j t_j,
-    /// with t_j = 1/(s + ω_j²) at s = λ²: the O(k) part of every evaluation.
-    fn sums(&self, s: c64) -> Sums {
+    /// The sums at each s = λ² of `points` (t_j = 1/(s + ω_j²)): the O(k)
+    /// part of every evaluation.
+    fn sums(&self, points: &[c64]) -> Vec<Sums> {
         let block = self.m * self.r;
-        let per_mode = if self.pencil.slope.is_some() { 2 * block } else { block };
-        let zero = c64::new(0.0, 0.0);
-        let mut sums = Sums {
-            g1: vec![zero; block],
-            g2: vec![zero; block],
-            b1: vec![zero; block],
-            b2: vec![zero; block],
-            log_q: zero,
-        };
-        for (w, terms) in self.pencil.omega2.iter().zip(self.terms.chunks_exact(per_mode)) {
-            let t = c64::new(1.0, 0.0) / (s + w);
-            let t2 = t * t;
-            sums.log_q += t;
-            let (g, b) = terms.split_at(block);
-            for ((g1, g2), &x) in sums.g1.iter_mut().zip(&mut sums.g2).zip(g) {
-                *g1 += t * x;
-                *g2 += t2 * x;
-            }
-            for ((b1, b2), &x) in sums.b1.iter_mut().zip(&mut sums.b2).zip(b) {
-                *b1 += t * x;
-                *b2 += t2 * x;
-            }
-        }
-        sums
+        self.sums
+            .at(points, |s, rows| reciprocals(s, &self.poles, &self.poles_im, rows))
+            .into_iter()
+            .map(|PointSums { mut first, mut second }| {
+                let log_q = first.pop().expect("the sums end with Σ t_j");
+                second.pop();
+                let (b1, b2) = (first.split_off(block), second.split_off(block));
+                Sums { g1: first, g2: second, b1, b2, log_q }
+            })
+            .collect()
     }
 
     /// E(λ), E'(λ) and Σ_j 2λ/(λ² + ω_j²).
     fn at(&self, l: c64) -> (Mat<c64>, Mat<c64>, c64) {
+        let sums = self.sums(&[l * l]).pop().expect("one sum per point");
+        self.assembled(l, sums)
+    }
+
+    /// E(λ), E'(λ) and Σ_j 2λ/(λ² + ω_j²) from the sums at s = λ².
+    fn assembled(&self, l: c64, Sums { g1, g2, b1, b2, log_q }: Sums) -> (Mat<c64>, Mat<c64>, c64) {
         let (m, r) = (self.m, self.r);
         let l2 = l * l;
-        let Sums { g1, g2, b1, b2, log_q } = self.sums(l2);
         // E = E₀ − Σ (G_j + λB_j) t_j;  E' = −Σ B_j t_j + 2λ Σ (G_j + λB_j) t_j².
         let e = Mat::from_fn(r, r, |a, b| {
             let base = c64::new(self.e0[(a, b)], 0.0);
@@ -311,24 +316,40 @@ impl Secular<'_> {
         (e, de, 2.0 * l * log_q)
     }
 
-    /// The Aberth correction of root i: N / (1 − N Σ_{l≠i} 1/(z_i − z_l)),
-    /// N = p/p' with p'/p = Σ_j 2λ/(λ² + ω_j²) + tr(E⁻¹E') (Jacobi's formula).
-    fn correction(&self, z: &[c64], i: usize) -> c64 {
-        let (e, de, log_q) = self.at(z[i]);
-        let x = e.partial_piv_lu().solve(&de);
-        aberth::correction((0..self.r).map(|a| x[(a, a)]).sum::<c64>() + log_q, z, i)
+    /// The Aberth corrections of the active roots (see [`aberth::correction`]),
+    /// with p'/p = Σ_j 2λ/(λ² + ω_j²) + tr(E⁻¹E') (Jacobi's formula).
+    fn corrections(&self, z: &[c64], active: &[usize]) -> Vec<c64> {
+        let points: Vec<c64> = active.iter().map(|&i| z[i] * z[i]).collect();
+        let logs = self
+            .sums(&points)
+            .into_par_iter()
+            .zip(active)
+            .map(|(sums, &i)| {
+                let (e, de, log_q) = self.assembled(z[i], sums);
+                let x = e.partial_piv_lu().solve(&de);
+                (0..self.r).map(|a| x[(a, a)]).sum::<c64>() + log_q
+            })
+            .collect();
+        aberth::corrections(logs, z, active)
     }
 
-    /// The same for a root s = λ² of the secular function without a slope
+    /// The same for roots s = λ² of the secular function without a slope
     /// term, where E depends on λ² only: p'/p = Σ_j 1/(s + ω_j²) + tr(E⁻¹ dE/ds),
     /// E = E₀ − Σ G_j t_j, dE/ds = Σ G_j t_j².
-    fn correction_squared(&self, z: &[c64], i: usize) -> c64 {
+    fn corrections_squared(&self, z: &[c64], active: &[usize]) -> Vec<c64> {
         let r = self.r;
-        let Sums { g1, g2, log_q, .. } = self.sums(z[i]);
-        let e = Mat::from_fn(r, r, |a, b| c64::new(self.e0[(a, b)], 0.0) - g1[a * r + b]);
-        let de = Mat::from_fn(r, r, |a, b| g2[a * r + b]);
-        let x = e.partial_piv_lu().solve(&de);
-        aberth::correction((0..r).map(|a| x[(a, a)]).sum::<c64>() + log_q, z, i)
+        let points: Vec<c64> = active.iter().map(|&i| z[i]).collect();
+        let logs = self
+            .sums(&points)
+            .into_par_iter()
+            .map(|Sums { g1, g2, log_q, .. }| {
+                let e = Mat::from_fn(r, r, |a, b| c64::new(self.e0[(a, b)], 0.0) - g1[a * r + b]);
+                let de = Mat::from_fn(r, r, |a, b| g2[a * r + b]);
+                let x = e.partial_piv_lu().solve(&de);
+                (0..r).map(|a| x[(a, a)]).sum::<c64>() + log_q
+            })
+            .collect();
+        aberth::corrections(logs, z, active)
     }
 
     /// All 2k roots λ, or None if the iteration did not converge or the
@@ -342,8 +363,8 @@ impl Secular<'_> {
             // come in ± pairs).
             let squares: Vec<c64> = start.iter().step_by(2).map(|l| l * l).collect();
             let floor = FLOOR * self.scale * self.scale;
-            let s = aberth::roots(squares, Scales { floor, stagnation_floor: floor }, |z, i| {
-                self.correction_squared(z, i)
+            let s = aberth::roots(squares, Scales { floor, stagnation_floor: floor }, |z, active| {
+                self.corrections_squared(z, active)
             })?;
             s.iter()
                 .flat_map(|s| {
@@ -352,7 +373,7 @@ impl Secular<'_> {
                 })
                 .collect()
         } else {
-            aberth::roots(start, Scales { floor, stagnation_floor: floor }, |z, i| self.correction(z, i))?
+            aberth::roots(start, Scales { floor, stagnation_floor: floor }, |z, active| self.corrections(z, active))?
         };
         self.matches_traces(&z).then_some(z)
     }
