@@ -34,7 +34,7 @@
 //! The companion matrix is real, so its poles and the base's vectors come in
 //! conjugate pairs (made exact once per base), and so do the terms
 //! d̃ᵀ_j ⊗ b̃_j. Each evaluation of E sums over one pole of each pair with
-//! real coefficients (Re and Im of the term, [`pair_weights`]), all of a
+//! real coefficients (Re and Im of the term, `pair_weights`), all of a
 //! sweep's points in one real matrix product (`pole_sums`); the vectors
 //! X y and C₀ η are real products too. On the curved damped model
 //! (k = 852) that took a μ re-solve from 4.2 to 1.7–2.1 times the undamped
