@@ -32,12 +32,12 @@ pub struct BenchArgs {
     pub repeats: usize,
 }
 
-/// One timed path: its name, the wall time of each repeat, the method the
-/// last repeat took.
+/// One timed path: its name, the wall time and the method of each repeat
+/// (None: the dense QR itself).
 struct Path {
     name: &'static str,
     times: Vec<Duration>,
-    method: Option<EigenMethod>,
+    methods: Vec<Option<EigenMethod>>,
 }
 
 impl Path {
@@ -45,6 +45,23 @@ impl Path {
         let mut t: Vec<f64> = self.times.iter().map(Duration::as_secs_f64).collect();
         t.sort_by(f64::total_cmp);
         t[t.len() / 2]
+    }
+
+    /// The methods the repeats took, each with how many took it (a
+    /// fallback in any repeat shows).
+    fn methods(&self) -> String {
+        let mut counts: Vec<(Option<EigenMethod>, usize)> = Vec::new();
+        for &m in &self.methods {
+            match counts.iter_mut().find(|(seen, _)| *seen == m) {
+                Some((_, n)) => *n += 1,
+                None => counts.push((m, 1)),
+            }
+        }
+        let name = |m: Option<EigenMethod>| m.map_or("dense QR".to_string(), |m| format!("{m:?}"));
+        match counts.as_slice() {
+            [(m, _)] => name(*m),
+            _ => counts.iter().map(|&(m, n)| format!("{} ×{n}", name(m))).collect::<Vec<_>>().join(", "),
+        }
     }
 
     fn range(&self) -> (f64, f64) {
@@ -95,7 +112,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         "damper change (new base), band eigenvalues",
     ]
     .into_iter()
-    .map(|name| Path { name, times: Vec::new(), method: None })
+    .map(|name| Path { name, times: Vec::new(), methods: Vec::new() })
     .collect();
     // Prime the kept damped base (its one dense QR), as a μ slider does on
     // its first move; the damper-change path times a new one every repeat.
@@ -126,8 +143,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     say!("{:<46} {:>10} {:>21}  method", "path", "median [s]", "min–max [s]");
     for p in &paths {
         let (low, high) = p.range();
-        let method = p.method.map_or("dense QR".to_string(), |m| format!("{m:?}"));
-        say!("{:<46} {:>10.4} {:>10.4}–{:<10.4}  {method}", p.name, p.median(), low, high);
+        say!("{:<46} {:>10.4} {:>10.4}–{:<10.4}  {}", p.name, p.median(), low, high, p.methods());
     }
     let ratio = |a: usize, b: usize| paths[a].median() / paths[b].median();
     say!("\nratios of medians:");
@@ -143,7 +159,7 @@ fn time<E>(path: &mut Path, f: impl FnOnce() -> Result<Option<EigenMethod>, E>) 
     let clock = Instant::now();
     let method = f()?;
     path.times.push(clock.elapsed());
-    path.method = method;
+    path.methods.push(method);
     Ok(())
 }
 

@@ -132,7 +132,10 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 /// fast path itself (no dense fallback) with backward errors within 1e-10 on
 /// the dense pencil. (The damped base mends the QR's vectors of its
 /// near-double pairs once; a solve that still needed inverse iteration for a
-/// vector prints how many: 0 in every case here, measured.)
+/// vector prints how many: 0 in every case here, measured.) Also on a new
+/// base, every damper × 1.02 at μ 0.4: there the wheelset's free-spin root
+/// near 0 once drifted at a constant step and never counted as converged
+/// (`aberth::STALLED`), and the solve fell back to the dense QR.
 #[test]
 fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
     let analysis = curved();
@@ -143,7 +146,12 @@ fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
         s.friction.velocity.enabled = true;
         SolveParameters::from_scenario(&s)
     };
-    let cases = [0.21, 0.4, 0.8].map(|mu| SolveParameters { mu, ..base });
+    let mut rescaled = base.damping;
+    for (group, c) in base.damping.iter() {
+        rescaled[group] = c * 1.02;
+    }
+    let mut cases = [0.21, 0.4, 0.8].map(|mu| SolveParameters { mu, ..base }).to_vec();
+    cases.push(SolveParameters { mu: 0.4, damping: rescaled, ..base });
     assert!(sloped.slope < 0.0, "{sloped:?}");
     let fast = [EigenMethod::DampedSecularEquation];
     secular_equals_dense(analysis, &cases, EigenMethod::DampedSecularEquation, &fast);

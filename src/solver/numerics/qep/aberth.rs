@@ -12,10 +12,15 @@ const MAX_SWEEPS: usize = 100;
 /// |λ| + the floor...
 const CONVERGED: f64 = 1e-14;
 /// ... or below this relative to |λ| + the stagnation floor and no smaller
-/// than the sweep before: the points of a cluster of nearly equal roots (the
-/// two rails' twin modes) wander at the rounding level of the evaluation,
-/// ~1e-12 relative...
+/// than [`STALLED`] times the sweep before: the points of a cluster of nearly
+/// equal roots (the two rails' twin modes) wander at the rounding level of
+/// the evaluation, ~1e-12 relative...
 const STAGNATED: f64 = 1e-10;
+/// ... (a point that drifts at a nearly constant step is not converging
+/// either: the wheelset's free-spin root near 0 on the curved damped model
+/// with its dampers × 1.02 moved 2.4757e-11 1/s a sweep, each step a few
+/// 1e-6 shorter than the last, for 100 sweeps)...
+const STALLED: f64 = 0.9;
 /// ... provided the step is below this fraction of the distance to the
 /// nearest other point: two points still separating onto a close pair of
 /// roots (on the curved model, a twin pair of rail modes at 444.56 Hz that
@@ -136,7 +141,9 @@ pub fn roots(mut z: Vec<c64>, scales: Scales, step: impl Fn(&[c64], &[usize]) ->
                 size <= SETTLED * nearest
             };
             converged[i] = size <= CONVERGED * (z[i].norm() + scales.floor)
-                || (size <= STAGNATED * (z[i].norm() + scales.stagnation_floor) && size >= previous[i] && settled());
+                || (size <= STAGNATED * (z[i].norm() + scales.stagnation_floor)
+                    && size >= STALLED * previous[i]
+                    && settled());
             previous[i] = size;
         }
         if converged.iter().all(|&c| c) {
