@@ -172,6 +172,7 @@ impl DiagonalBase {
         let balanced = Balanced::new(companion);
         let evd = balanced.matrix.eigen().map_err(|e| QepError::NotConverged(format!("dense eigen solve: {e:?}")))?;
         let lambda: Vec<c64> = (0..2 * k).map(|j| evd.S()[j]).collect();
+        let pairs = conjugate_pairs(&lambda)?;
         let mut x = Mat::<c64>::zeros(k, 2 * k);
         for j in 0..2 * k {
             let z = balanced.restore(evd.U().col(j).subrows(0, k));
@@ -186,11 +187,15 @@ impl DiagonalBase {
         let complex_damping = Mat::from_fn(k, k, |i, j| c64::new(damping[(i, j)], 0.0));
         let mut damped_x = &complex_damping * &x;
         let clock = std::time::Instant::now();
-        let repaired = (repair_vectors(omega2, &complex_damping, &lambda, &mut x, &mut damped_x)?, clock.elapsed());
+        let repaired =
+            (repair_vectors(omega2, &complex_damping, &lambda, &pairs, &mut x, &mut damped_x)?, clock.elapsed());
+        // The lower half plane's clusters are the conjugates of the upper's,
+        // set below.
         for cluster in clusters(&lambda, CLUSTER * largest.sqrt()) {
-            biorthogonalise(&cluster, &lambda, &mut x, &mut damped_x)?;
+            if cluster.iter().any(|&j| lambda[j].im >= 0.0) {
+                biorthogonalise(&cluster, &lambda, &mut x, &mut damped_x)?;
+            }
         }
-        let pairs = conjugate_pairs(&lambda)?;
         for &(j, partner) in &pairs {
             if let Some(o) = partner {
                 for i in 0..k {
@@ -270,16 +275,18 @@ pub const BASE_RESIDUAL: f64 = 1e-10;
 /// near-double pairs, up to 4e-8: the QR's λ are right, Rayleigh quotients
 /// do not move them, its vectors are not) by inverse iteration on
 /// Q₀(λ_j) = λ_j² I + λ_j C₀ + Ω² (one complex LU each, from x_j, two
-/// steps); the vector of λ̄_j is the conjugate. Returns how many were
+/// steps), for one pole of each conjugate pair of `pairs` (the caller sets
+/// the other to the conjugate) and the real ones. Returns how many were
 /// recomputed (a conjugate pair counts twice).
 fn repair_vectors(
     omega2: &[f64],
     damping: &Mat<c64>,
     lambda: &[c64],
+    pairs: &[(usize, Option<usize>)],
     x: &mut Mat<c64>,
     damped_x: &mut Mat<c64>,
 ) -> Result<usize, QepError> {
-    let (k, n) = (x.nrows(), x.ncols());
+    let k = x.nrows();
     let largest = omega2.iter().fold(0.0f64, |a, w| a.max(w.abs()));
     let damping_norm = damping.norm_l2();
     let residual = |j: usize, x: &Mat<c64>, damped_x: &Mat<c64>| {
@@ -287,15 +294,11 @@ fn repair_vectors(
         let r = (0..k).map(|i| ((l * l + omega2[i]) * x[(i, j)] + l * damped_x[(i, j)]).norm_sqr()).sum::<f64>().sqrt();
         r / ((l.norm_sqr() + l.norm() * damping_norm + largest) * x.col(j).norm_l2())
     };
-    // One of each conjugate pair (Im λ ≥ 0); its partner is conjugated below.
-    let partner = |j: usize| (0..n).find(|&o| o != j && lambda[o] == lambda[j].conj());
-    let chosen: Vec<usize> = (0..n)
-        .filter(|&j| !(residual(j, x, damped_x) <= BASE_RESIDUAL))
-        .filter(|&j| lambda[j].im >= 0.0 || partner(j).is_none())
-        .collect();
+    let chosen: Vec<(usize, Option<usize>)> =
+        pairs.iter().copied().filter(|&(j, _)| !(residual(j, x, damped_x) <= BASE_RESIDUAL)).collect();
     let vectors: Vec<Result<Col<c64>, QepError>> = chosen
         .par_iter()
-        .map(|&j| {
+        .map(|&(j, _)| {
             let l = lambda[j];
             let pencil = Mat::from_fn(k, k, |a, b| {
                 l * damping[(a, b)] + if a == b { l * l + omega2[a] } else { c64::new(0.0, 0.0) }
@@ -305,17 +308,12 @@ fn repair_vectors(
         })
         .collect();
     let mut repaired = 0;
-    for (&j, v) in chosen.iter().zip(vectors) {
+    for (&(j, partner), v) in chosen.iter().zip(vectors) {
         let v = v?;
         let cv = damping * &v;
-        let partner = if lambda[j].im > 0.0 { partner(j) } else { None };
         for i in 0..k {
             x[(i, j)] = v[i];
             damped_x[(i, j)] = cv[i];
-            if let Some(o) = partner {
-                x[(i, o)] = v[i].conj();
-                damped_x[(i, o)] = cv[i].conj();
-            }
         }
         repaired += 1 + usize::from(partner.is_some());
     }

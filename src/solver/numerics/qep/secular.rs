@@ -316,7 +316,7 @@ impl Secular<'_> {
         (e, de, 2.0 * l * log_q)
     }
 
-    /// The Aberth corrections of the active roots (see [`aberth::correction`]),
+    /// The Aberth corrections of the active roots (see [`aberth::corrections`]),
     /// with p'/p = Σ_j 2λ/(λ² + ω_j²) + tr(E⁻¹E') (Jacobi's formula).
     fn corrections(&self, z: &[c64], active: &[usize]) -> Vec<c64> {
         let points: Vec<c64> = active.iter().map(|&i| z[i] * z[i]).collect();
@@ -392,7 +392,8 @@ impl Secular<'_> {
             (Some(x), Some((f, _))) => (0..k).map(|j| (0..self.m).map(|a| x[(j, a)] * f[(j, a)]).sum()).collect(),
             _ => vec![0.0; k],
         };
-        let gaps = nearest_gaps(&s);
+        // The nearest other s_j, as points on an axis.
+        let gaps = aberth::nearest_distances(&s.iter().map(|&s| c64::new(0.0, s)).collect::<Vec<_>>());
         let floor = (FLOOR * self.scale).powi(2);
         (0..k)
             .flat_map(|j| {
@@ -503,20 +504,6 @@ impl Secular<'_> {
 
 fn unit_vector(k: usize, j: usize) -> Col<c64> {
     Col::from_fn(k, |i| c64::new(if i == j { 1.0 } else { 0.0 }, 0.0))
-}
-
-/// Distance from each value to the nearest other one (0 for a repeated
-/// value; infinite for a single one).
-fn nearest_gaps(values: &[f64]) -> Vec<f64> {
-    let mut order: Vec<usize> = (0..values.len()).collect();
-    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-    let mut gaps = vec![f64::INFINITY; values.len()];
-    for pair in order.windows(2) {
-        let gap = values[pair[1]] - values[pair[0]];
-        gaps[pair[0]] = gaps[pair[0]].min(gap);
-        gaps[pair[1]] = gaps[pair[1]].min(gap);
-    }
-    gaps
 }
 
 #[cfg(test)]
