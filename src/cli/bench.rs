@@ -1,8 +1,9 @@
 //! `railmodes bench`: the complex step's costs side by side in one run, on
 //! one set of normal modes (so the ratios compare like with like on a
 //! shared, noisy machine): the undamped μ re-solve, the damped μ re-solve by
-//! the damped secular equation, the damped dense QR, a damper change (a new
-//! base), and the per-step cost of a sweep (eigenpairs, as `sweep` needs for
+//! the damped secular equation, the damped dense QR, a damper change (the
+//! first request at new dampers: a dense QR; the second: their base built),
+//! and the per-step cost of a sweep (eigenpairs, as `sweep` needs for
 //! its MAC tracking). Medians of interleaved repeats, with the method each
 //! path took.
 
@@ -95,11 +96,11 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     );
 
     // A damper change each repeat: the damped coefficients scaled, so that
-    // no kept base serves it.
-    let rescaled = |r: usize| {
+    // no kept base serves it (up for the eigenvalues, down for the eigenpairs).
+    let rescaled = |r: usize, sign: f64| {
         let mut d = damped.damping;
         for (group, c) in damped.damping.iter() {
-            d[group] = c * (1.0 + 0.01 * (r + 1) as f64);
+            d[group] = c * (1.0 + sign * 0.01 * (r + 1) as f64);
         }
         d
     };
@@ -109,18 +110,23 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         "damped μ re-solve, band eigenvalues",
         "damped sweep step, band eigenpairs",
         "damped dense QR, all eigenvalues",
-        "damper change (new base), band eigenvalues",
+        "damper change, band eigenvalues",
+        "damper change, band eigenpairs",
+        "second request at new dampers (base built)",
     ]
     .into_iter()
     .map(|name| Path { name, times: Vec::new(), methods: Vec::new() })
     .collect();
-    // Prime the kept damped base (its one dense QR), as a μ slider does on
-    // its first move; the damper-change path times a new one every repeat.
-    stability.band_eigenvalues(&damped, band).map_err(AnalysisError::from)?;
+    // Build the kept damped base (its one dense QR with vectors), as a μ
+    // sweep does first; the damper-change paths time new dampers every
+    // repeat: their first request (a dense QR) and, for the eigenvalues,
+    // the second one, which builds their base.
+    stability.keep_damped_base(damped.damping).map_err(AnalysisError::from)?;
     for r in 0..args.repeats {
         let mu = damped.mu * (0.9 + 0.2 * r as f64 / args.repeats as f64);
         let (u, d) = (SolveParameters { mu, ..undamped }, SolveParameters { mu, ..damped });
-        let changed = SolveParameters { damping: rescaled(r), ..d };
+        let changed = SolveParameters { damping: rescaled(r, 1.0), ..d };
+        let changed_pairs = SolveParameters { damping: rescaled(r, -1.0), ..d };
         time(&mut paths[0], || stability.band_eigenvalues(&u, band).map(|b| Some(b.method)))
             .map_err(AnalysisError::from)?;
         time(&mut paths[1], || stability.eigenpairs(&u, band).map(|p| Some(p.method))).map_err(AnalysisError::from)?;
@@ -129,6 +135,10 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         time(&mut paths[3], || stability.eigenpairs(&d, band).map(|p| Some(p.method))).map_err(AnalysisError::from)?;
         time(&mut paths[4], || dense_values(stability, &d)).map_err(AnalysisError::from)?;
         time(&mut paths[5], || stability.band_eigenvalues(&changed, band).map(|b| Some(b.method)))
+            .map_err(AnalysisError::from)?;
+        time(&mut paths[6], || stability.eigenpairs(&changed_pairs, band).map(|p| Some(p.method)))
+            .map_err(AnalysisError::from)?;
+        time(&mut paths[7], || stability.band_eigenvalues(&changed, band).map(|b| Some(b.method)))
             .map_err(AnalysisError::from)?;
     }
     if let Some(pencil) = stability.kept_damped_pencil(&damped) {
@@ -151,6 +161,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     say!("  damped / undamped sweep step (eigenpairs):  {:.2}", ratio(3, 1));
     say!("  damped dense QR / damped μ re-solve:        {:.2}", ratio(4, 2));
     say!("  damper change / damped μ re-solve:          {:.2}", ratio(5, 2));
+    say!("  damper change, eigenpairs / eigenvalues:    {:.2}", ratio(6, 5));
     Ok(())
 }
 

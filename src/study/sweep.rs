@@ -6,6 +6,7 @@
 //! (their modal vectors are in different bases).
 
 use crate::solver::analysis::band::Band;
+use crate::solver::model::assembly::Dampers;
 use crate::solver::model::EnergyShares;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -141,6 +142,12 @@ pub fn run(
             }
         };
         let clock = Instant::now();
+        if let Err(e) = keep_series_bases(&analysis, plan, &group.members) {
+            for &m in &group.members {
+                fail(format!("{}: {e}", describe(plan, &plan.combinations[m])));
+            }
+            continue;
+        }
         let not_started: usize = group
             .members
             .par_iter()
@@ -196,6 +203,24 @@ pub fn run(
         methods,
         timings,
     }
+}
+
+/// The damped bases of the damper settings that more than one of a
+/// group's steps solve at (a μ or slope line), built before the steps run in
+/// parallel; a setting of one step alone takes the dense QR's first request.
+fn keep_series_bases(analysis: &Analysis, plan: &Plan, members: &[usize]) -> Result<(), ComplexError> {
+    let mut settings: Vec<(Dampers, usize)> = Vec::new();
+    for &m in members {
+        let d = plan.combinations[m].parameters.damping;
+        match settings.iter_mut().find(|(s, _)| *s == d) {
+            Some((_, n)) => *n += 1,
+            None => settings.push((d, 1)),
+        }
+    }
+    for (d, _) in settings.into_iter().filter(|&(_, n)| n > 1) {
+        analysis.stability.keep_damped_base(d)?;
+    }
+    Ok(())
 }
 
 /// The band's modes by ascending frequency, with their modal vectors.

@@ -12,6 +12,7 @@ use crate::solver::analysis::band::Band;
 use crate::solver::analysis::cache::AnalysisCache;
 use crate::solver::analysis::stability::{EigenMethod, SolveParameters};
 use crate::solver::analysis::threshold::{bisect, Threshold, ThresholdError};
+use crate::solver::model::assembly::Dampers;
 use crate::solver::model::static_problem;
 use crate::solver::model::statics::JournalLoads;
 use crate::solver::scenario::keys::{role, Role};
@@ -111,9 +112,22 @@ impl<'a> Search<'a> {
         let interval = self.admissible(interval)?;
         let runs = analyses.runs();
         let mut methods = BTreeMap::new();
+        // A solve key that leaves the dampers alone (μ, the friction law, a
+        // load) is a series at one damper setting: its damped base is built
+        // for the first step (a damper key's steps are each a first request).
+        let series = self.role() == Role::Solve && {
+            let ends = [interval.0, interval.1].map(|x| self.scenario(x).map(|s| Dampers::from_scenario(&s)));
+            matches!(ends, [Ok(a), Ok(b)] if a == b)
+        };
         let threshold = bisect(interval, self.zeta, tolerance, |x| {
             let scenario = self.scenario(x)?;
             let analysis = analyses.get(&scenario).map_err(|e| self.failed(x, e))?;
+            if series {
+                analysis
+                    .stability
+                    .keep_damped_base(Dampers::from_scenario(&scenario))
+                    .map_err(|e| self.failed(x, e))?;
+            }
             let found = analysis
                 .stability
                 .band_eigenvalues(&SolveParameters::from_scenario(&scenario), self.band)

@@ -135,7 +135,10 @@ fn secular_equation_equals_dense_qr_on_the_curved_model() {
 /// vector prints how many: 0 in every case here, measured.) Also on a new
 /// base, every damper × 1.02 at μ 0.4: there the wheelset's free-spin root
 /// near 0 once drifted at a constant step and never counted as converged
-/// (`aberth::STALLED`), and the solve fell back to the dense QR.
+/// (`aberth::STALLED`), and the solve fell back to the dense QR. The
+/// bases are built up front as a series' caller does
+/// (`keep_damped_base`), except at dampers × 0.98: there the first request
+/// is the dense QR itself and the second builds their base.
 #[test]
 fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
     let analysis = curved();
@@ -154,8 +157,19 @@ fn damped_secular_equation_equals_dense_qr_on_the_curved_model() {
     cases.push(SolveParameters { mu: 0.4, damping: rescaled, ..base });
     assert!(sloped.slope < 0.0, "{sloped:?}");
     let fast = [EigenMethod::DampedSecularEquation];
+    for damping in [base.damping, rescaled] {
+        analysis.stability.keep_damped_base(damping).unwrap();
+    }
     secular_equals_dense(analysis, &cases, EigenMethod::DampedSecularEquation, &fast);
     secular_equals_dense(analysis, &[sloped], EigenMethod::DampedSecularEquation, &fast);
+    let mut lowered = base.damping;
+    for (group, c) in base.damping.iter() {
+        lowered[group] = c * 0.98;
+    }
+    let first = SolveParameters { mu: 0.4, damping: lowered, ..base };
+    let found = analysis.stability.band_eigenvalues(&first, Band::PAPER).unwrap();
+    assert_eq!(found.method, EigenMethod::DenseQrNewDampers);
+    secular_equals_dense(analysis, &[first], EigenMethod::DampedSecularEquation, &fast);
 }
 
 /// The band's eigenvalues (found by `values`) one for one against the dense

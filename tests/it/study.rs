@@ -243,6 +243,32 @@ fn a_lift_off_set_is_reported_and_the_sweep_goes_on() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A damped sweep says how each step was solved, and takes the fast path
+/// where it can: a μ line at fixed dampers is solved on one damped base
+/// (built before its steps), and damper values each seen once are dense QR
+/// first requests; two C_V values crossed with two μ build a base per C_V.
+#[test]
+fn damped_sweep_steps_report_their_method() {
+    let dir = scratch("damped-methods");
+    let cases: [(&[&str], &str); 3] = [
+        (&["--vary", "mu=0.3,0.4,0.5"], "complex step: 3 by secular equation on the damped base"),
+        (&["--vary", "sleeper.c_v=10000,20000"], "complex step: 2 by dense QR (new dampers)"),
+        (
+            &["--vary", "sleeper.c_v=10000,20000", "--vary", "mu=0.3,0.4"],
+            "complex step: 4 by secular equation on the damped base",
+        ),
+    ];
+    for (i, (vary, method)) in cases.into_iter().enumerate() {
+        let out = dir.join(format!("sweep-{i}"));
+        let mut args = coarse(&["sweep", "--scenario", DAMPED, "--quiet", "--out", out.to_str().unwrap()]);
+        args.extend(vary);
+        let stdout = succeeds(&args);
+        let line = stdout.lines().find(|l| l.starts_with("complex step: ")).unwrap_or_default();
+        assert_eq!(line, method, "{vary:?}: {stdout}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Raises the stop flag when the first parameter set is finished, as the
 /// Ctrl-C handler does.
 struct StopAfterFirst<'a>(&'a AtomicBool);
@@ -360,12 +386,15 @@ fn value_after(stdout: &str, label: &str) -> String {
 
 const DAMPED: &str = "assets/curved-r300-damped.toml";
 
-/// The threshold's bracket for μ (curved, no damping) and for the vertical
-/// sleeper damper C_V (damped curve with C_L = 0, μ 0.4; unstable at the
-/// lower end) is confirmed by two independent `solve` runs at its ends:
-/// stable at one (no ζ below −0.001 in the band), unstable at the other,
-/// with the most unstable mode the threshold reports. Both keys reuse one
-/// set of normal modes.
+/// The threshold's bracket for μ (curved, without and with damping) and
+/// for the vertical sleeper damper C_V (damped curve with C_L = 0, μ 0.4;
+/// unstable at the lower end) is confirmed by two independent `solve` runs
+/// at its ends: stable at one (no ζ below −0.001 in the band), unstable at
+/// the other, with the most unstable mode the threshold reports. Every key
+/// reuses one set of normal modes, and every step takes the one method its
+/// key allows: the secular equation without dampers, the damped base's for
+/// μ at fixed dampers (built for the first step), the dense QR for C_V
+/// (every step a first request at new dampers, no base worth building).
 #[test]
 fn threshold_brackets_are_confirmed_by_independent_solves() {
     let dir = scratch("threshold");
@@ -375,10 +404,11 @@ fn threshold_brackets_are_confirmed_by_independent_solves() {
     // where the state begins, μ 0.052).
     let unloaded = ["suspension.force_lateral_left=0", "suspension.force_lateral_right=0"];
     let cases = [
-        (CURVED, &unloaded[..], "mu", "0:0.8", "0.005"),
-        (DAMPED, &["sleeper.c_l=0"][..], "sleeper.c_v", "0:14500", "200"),
+        (CURVED, &unloaded[..], "mu", "0:0.8", "0.005", "secular equation"),
+        (DAMPED, &unloaded[..], "mu", "0:0.8", "0.005", "secular equation on the damped base"),
+        (DAMPED, &["sleeper.c_l=0"][..], "sleeper.c_v", "0:14500", "200", "dense QR (new dampers)"),
     ];
-    for (scenario, base, param, range, tolerance) in cases {
+    for (scenario, base, param, range, tolerance, method) in cases {
         let mut args =
             vec!["threshold", "--scenario", scenario, "--param", param, "--range", range, "--tolerance", tolerance];
         for set in base {
@@ -386,6 +416,8 @@ fn threshold_brackets_are_confirmed_by_independent_solves() {
         }
         let stdout = succeeds(&coarse(&args));
         assert!(stdout.contains(" 1 normal-mode solves") && stdout.contains("one set of normal modes"), "{stdout}");
+        let methods = stdout.lines().find(|l| l.starts_with("complex step: ")).unwrap_or_default();
+        assert!(methods.ends_with(&format!(" by {method}")) && !methods.contains(','), "{param}: {methods}");
         let (stable, unstable) = (value_after(&stdout, "stable at "), value_after(&stdout, "unstable at "));
         let (a, b): (f64, f64) = (stable.parse().unwrap(), unstable.parse().unwrap());
         assert!(a != b && (a - b).abs() <= tolerance.parse::<f64>().unwrap(), "{stdout}");

@@ -343,9 +343,9 @@ impl ModalFriction {
     }
 
     /// e_sᵀ C T Φ for the coupling's damping coefficients.
-    fn rows_damping(&self, p: &Coupling) -> Mat<f64> {
+    fn rows_damping(&self, damping: &[f64]) -> Mat<f64> {
         let mut out = Mat::zeros(self.rows_mass.nrows(), self.rows_mass.ncols());
-        for (rows, &c) in self.rows_damping.iter().zip(&p.damping) {
+        for (rows, &c) in self.rows_damping.iter().zip(damping) {
             out += c * rows;
         }
         out
@@ -366,7 +366,7 @@ impl ModalFriction {
         let identity = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
         let fm = coupled(&self.rows_mass);
         let fk = coupled(&self.rows_stiffness);
-        let fc = coupled(&self.rows_damping(p));
+        let fc = coupled(&self.rows_damping(&p.damping));
         let slope = self.reduced.slope_terms(p, &slope_gain);
         let mut damping = Mat::from_fn(k, k, |i, j| {
             (0..m).map(|c| self.influence[(i, c)] * slope[c] * self.influence[(j, c)]).sum::<f64>() - fc[(i, j)]
@@ -413,10 +413,11 @@ impl ModalFriction {
     /// damper coefficients (C₀ = Σ c_g Φᵀ C_g Φ, with the damper rows R_C)
     /// diagonalised once, after which a new μ or slope is a secular solve
     /// ([`ModalFriction::friction_terms`] gives its gains and slope terms).
-    pub fn damped_pencil(&self, p: &Coupling) -> Result<DampedPencil, ComplexError> {
+    /// It depends on the damper coefficients (one per group) alone.
+    pub fn damped_pencil(&self, damping: &[f64]) -> Result<DampedPencil, ComplexError> {
         let k = self.omega2.len();
         let mut base = Mat::zeros(k, k);
-        for (modal, &c) in self.modal_damping.iter().zip(&p.damping) {
+        for (modal, &c) in self.modal_damping.iter().zip(damping) {
             if c != 0.0 {
                 base += c * modal;
             }
@@ -426,7 +427,7 @@ impl ModalFriction {
             &base,
             &self.influence,
             &self.rows_mass,
-            &self.rows_damping(p),
+            &self.rows_damping(damping),
             &self.rows_stiffness,
         )?)
     }
@@ -449,7 +450,7 @@ impl ModalFriction {
         eta: &Col<c64>,
     ) -> Result<Vec<c64>, ComplexError> {
         let (g_inv, slope_gain) = self.gains(p)?;
-        let rows_damping = self.rows_damping(p);
+        let rows_damping = self.rows_damping(&p.damping);
         let dot = |rows: &Mat<f64>, c: usize| -> c64 { (0..eta.nrows()).map(|j| eta[j] * rows[(c, j)]).sum() };
         Ok((0..self.rows_mass.nrows())
             .map(|c| {

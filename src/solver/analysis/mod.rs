@@ -6,6 +6,7 @@
 pub mod band;
 pub mod basis;
 pub mod cache;
+pub mod damped_bases;
 pub mod friction;
 pub mod normal_modes;
 pub mod stability;

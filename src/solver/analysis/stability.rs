@@ -10,13 +10,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::solver::analysis::band::Band;
 use crate::solver::analysis::basis::ModalBasis;
+use crate::solver::analysis::damped_bases::{DampedBases, DampedRoute};
 use crate::solver::analysis::friction::{ComplexError, Coupling, FrictionOperator, ModalFriction, ReducedSystem};
 use crate::solver::analysis::normal_modes::{NormalModeAnalysis, TiedSystem};
 use crate::solver::model::assembly::Dampers;
 use crate::solver::model::statics::{JournalLoads, StaticContactForces, StaticProblem};
 use crate::solver::model::{EnergyShares, Model, Part};
 use crate::solver::numerics::eigen::EigenError;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use crate::solver::numerics::qep::diagonal::BASE_CONDITION;
 use crate::solver::numerics::qep::{
@@ -122,6 +123,11 @@ pub enum EigenMethod {
     /// With dampers: the secular equation of the change from the damped
     /// base, diagonalised once per set of damper coefficients (`qep::diagonal`).
     DampedSecularEquation,
+    /// Dense QR of the linearised pencil at dampers seen for the first
+    /// time: one request costs one QR (values alone for eigenvalues) where a
+    /// base would cost one with all vectors and their repair
+    /// (`damped_bases`).
+    DenseQrNewDampers,
     /// Dense QR of the linearised pencil: the fast path's checks failed (or
     /// its base is ill-conditioned), and this is the fallback.
     DenseQrFallback,
@@ -132,15 +138,11 @@ impl std::fmt::Display for EigenMethod {
         f.write_str(match self {
             EigenMethod::SecularEquation => "secular equation",
             EigenMethod::DampedSecularEquation => "secular equation on the damped base",
+            EigenMethod::DenseQrNewDampers => "dense QR (new dampers)",
             EigenMethod::DenseQrFallback => "dense QR (fallback)",
         })
     }
 }
-
-/// Damped bases kept: the damper settings solved most recently (a study
-/// alternates between few; a damper slider's new settings must not evict
-/// the one a μ sweep keeps using).
-const DAMPED_BASES: usize = 2;
 
 /// What a band left out of a solve: the eigenvalues with Im λ ≥ 0 outside
 /// it (each conjugate pair once, real ones included), and those of them that
@@ -215,9 +217,9 @@ pub struct Stability {
     rail_mass: [Mat<f64>; 2],
     statics: StaticProblem,
     speed: f64,
-    /// The damped pencils of the latest damper settings, each diagonalised
-    /// once (`None`: its base failed or is ill-conditioned, solve densely).
-    damped: Mutex<Vec<(Dampers, Option<Arc<DampedPencil>>)>>,
+    /// The damped bases of the latest damper settings, each diagonalised
+    /// once.
+    damped: DampedBases,
 }
 
 impl Stability {
@@ -256,7 +258,7 @@ impl Stability {
             rail_mass,
             statics: model.static_problem.clone(),
             speed: model.scenario.speed(),
-            damped: Mutex::new(Vec::new()),
+            damped: DampedBases::default(),
         })
     }
 
@@ -293,67 +295,63 @@ impl Stability {
         let (coupling, _) = params.coupling(&self.statics)?;
         let (fast, method) = match self.modal.low_rank(&coupling)? {
             Some(pencil) => (pencil.eigenvalues(), EigenMethod::SecularEquation),
-            None => {
-                let found = self.damped_change(params, &coupling)?.and_then(|(p, g, s)| p.eigenvalues(&g, &s));
-                (found, EigenMethod::DampedSecularEquation)
-            }
+            None => match self.damped_route(params, &coupling)? {
+                Damped::Base(p, gain, slope) => (p.eigenvalues(&gain, &slope), EigenMethod::DampedSecularEquation),
+                Damped::Dense(method) => (None, method),
+            },
         };
         let (lambdas, method) = match fast {
             Some(lambdas) => (lambdas, method),
-            None => (quadratic_eigenvalues(&self.modal.pencil(&coupling)?)?, EigenMethod::DenseQrFallback),
+            None => (quadratic_eigenvalues(&self.modal.pencil(&coupling)?)?, dense(method)),
         };
         Ok(BandEigenvalues { in_band: self.in_band(&lambdas, band), outside: self.outside(&lambdas, band), method })
     }
 
-    /// The damped pencil and the friction's gains and slope terms, or None
-    /// where its base cannot be used. The friction–velocity slope takes this
-    /// path too: its roots once missed the dense pencil here (in-band roots
-    /// off by up to 7e-4 1/s) while random pencils agreed, and the cause was
-    /// the base's double eigenvalues, whose vectors were not biorthogonal
-    /// (`diagonal::biorthogonalise`); the slope's F S Fᵀ acts on the
-    /// wheel's nodal-diameter pairs that friction alone barely moves.
-    #[allow(clippy::type_complexity)]
-    fn damped_change(
-        &self,
-        params: &SolveParameters,
-        coupling: &Coupling,
-    ) -> Result<Option<(Arc<DampedPencil>, Vec<f64>, Vec<f64>)>, ComplexError> {
-        let (gain, slope) = self.modal.friction_terms(coupling)?;
-        Ok(self.damped_pencil(params, coupling)?.map(|p| (p, gain, slope)))
+    /// How a damped request is solved: on the base of its dampers with the
+    /// friction's gains and slope terms, or densely. The friction–velocity
+    /// slope takes the base too: its roots once missed the dense pencil
+    /// there (in-band roots off by up to 7e-4 1/s) while random pencils
+    /// agreed, and the cause was the base's double eigenvalues, whose
+    /// vectors were not biorthogonal (`diagonal::biorthogonalise`); the
+    /// slope's F S Fᵀ acts on the wheel's nodal-diameter pairs that friction
+    /// alone barely moves.
+    fn damped_route(&self, params: &SolveParameters, coupling: &Coupling) -> Result<Damped, ComplexError> {
+        let build = || self.damped_base(params.damping);
+        Ok(match self.damped.route(params.damping, &build)? {
+            DampedRoute::Base(pencil) => {
+                let (gain, slope) = self.modal.friction_terms(coupling)?;
+                Damped::Base(pencil, gain, slope)
+            }
+            DampedRoute::FirstRequest => Damped::Dense(EigenMethod::DenseQrNewDampers),
+            DampedRoute::Unusable => Damped::Dense(EigenMethod::DenseQrFallback),
+        })
     }
 
-    /// The damped pencil of these damper coefficients: a kept one, or one
-    /// diagonalised now (None when its base cannot be used).
-    fn damped_pencil(
-        &self,
-        params: &SolveParameters,
-        coupling: &Coupling,
-    ) -> Result<Option<Arc<DampedPencil>>, ComplexError> {
-        let mut kept = self.damped.lock().unwrap_or_else(|p| p.into_inner());
-        // Least recently used goes first: a hit moves to the back.
-        if let Some(i) = kept.iter().position(|(d, _)| *d == params.damping) {
-            let hit = kept.remove(i);
-            let pencil = hit.1.clone();
-            kept.push(hit);
-            return Ok(pencil);
+    /// The damped pencil of these damper coefficients, diagonalised now
+    /// (None when its base cannot be used).
+    fn damped_base(&self, damping: Dampers) -> Result<Option<DampedPencil>, ComplexError> {
+        match self.modal.damped_pencil(&damping.coefficients()) {
+            Ok(p) if p.condition() <= BASE_CONDITION => Ok(Some(p)),
+            Ok(_) | Err(ComplexError::Qep(QepError::NotConverged(_))) => Ok(None),
+            Err(e) => Err(e),
         }
-        let pencil = match self.modal.damped_pencil(coupling) {
-            Ok(p) if p.condition() <= BASE_CONDITION => Some(Arc::new(p)),
-            Ok(_) | Err(ComplexError::Qep(QepError::NotConverged(_))) => None,
-            Err(e) => return Err(e),
-        };
-        if kept.len() == DAMPED_BASES {
-            kept.remove(0);
+    }
+
+    /// Builds the damped base of these dampers now unless one is kept, for a
+    /// caller about to solve several μ or slope values at them (a sweep, a
+    /// threshold search): without it the first of them is a dense QR and
+    /// the second builds the base. Nothing to do without dampers.
+    pub fn keep_damped_base(&self, damping: Dampers) -> Result<(), ComplexError> {
+        if self.modal.has_dampers(&damping.coefficients()) {
+            self.damped.keep(damping, &|| self.damped_base(damping))?;
         }
-        kept.push((params.damping, pencil.clone()));
-        Ok(pencil)
+        Ok(())
     }
 
     /// The kept damped base of these damper coefficients, if one is kept and
     /// usable (for reports: `bench` prints its repaired vectors).
     pub fn kept_damped_pencil(&self, params: &SolveParameters) -> Option<Arc<DampedPencil>> {
-        let kept = self.damped.lock().unwrap_or_else(|p| p.into_inner());
-        kept.iter().find(|(d, _)| *d == params.damping).and_then(|(_, p)| p.clone())
+        self.damped.kept(params.damping)
     }
 
     /// The eigenvalues of `lambdas` with Im λ > 0 and f in `band`, most
@@ -389,12 +387,12 @@ impl Stability {
     }
 
     /// Whether a solve at these parameters starts with a dense step: dampers
-    /// whose base is not kept yet (its diagonalisation is one dense QR with
-    /// vectors, the O(k³) part of a damper change), which the stage name of a
-    /// solve says while it runs.
+    /// whose base is not kept yet (the first request there is a dense QR,
+    /// a second one diagonalises the base: one dense QR with vectors, the
+    /// O(k³) part of a damper change), which the stage name of a solve says
+    /// while it runs.
     pub fn needs_dense_step(&self, params: &SolveParameters) -> bool {
-        self.modal.has_dampers(&params.damping.coefficients())
-            && !self.damped.lock().unwrap_or_else(|p| p.into_inner()).iter().any(|(d, _)| *d == params.damping)
+        self.modal.has_dampers(&params.damping.coefficients()) && !self.damped.holds(params.damping)
     }
 
     /// The eigenvalues in `band` with their modal eigenvectors (unit 2-norm),
@@ -410,26 +408,26 @@ impl Stability {
         let mut inverse_iterations = 0;
         let (fast, method) = match self.modal.low_rank(&coupling)? {
             Some(pencil) => (pencil.eigenpairs(wanted), EigenMethod::SecularEquation),
-            None => {
-                // The dense pencil, formed only if a vector needs repair.
-                let dense = std::sync::OnceLock::new();
-                let repair = |l: c64| {
-                    let pencil = dense.get_or_init(|| self.modal.pencil(&coupling).ok()).as_ref()?;
-                    quadratic_eigenvector(pencil, l).ok()
-                };
-                let found = self
-                    .damped_change(params, &coupling)?
-                    .and_then(|(p, g, s)| p.eigenpairs(&g, &s, wanted, repair))
-                    .map(|(spectrum, repaired)| {
+            None => match self.damped_route(params, &coupling)? {
+                Damped::Base(p, gain, slope) => {
+                    // The dense pencil, formed only if a vector needs repair.
+                    let dense = std::sync::OnceLock::new();
+                    let repair = |l: c64| {
+                        let pencil = dense.get_or_init(|| self.modal.pencil(&coupling).ok()).as_ref()?;
+                        quadratic_eigenvector(pencil, l).ok()
+                    };
+                    let found = p.eigenpairs(&gain, &slope, wanted, repair).map(|(spectrum, repaired)| {
                         inverse_iterations = repaired;
                         spectrum
                     });
-                (found, EigenMethod::DampedSecularEquation)
-            }
+                    (found, EigenMethod::DampedSecularEquation)
+                }
+                Damped::Dense(method) => (None, method),
+            },
         };
         let (spectrum, method) = match fast {
             Some(spectrum) => (spectrum, method),
-            None => (quadratic_eigenpairs(&self.modal.pencil(&coupling)?, wanted)?, EigenMethod::DenseQrFallback),
+            None => (quadratic_eigenpairs(&self.modal.pencil(&coupling)?, wanted)?, dense(method)),
         };
         let mut pairs: Vec<_> = spectrum.pairs.into_iter().map(|(l, eta)| (self.describe(l), eta)).collect();
         pairs.sort_by(|a, b| a.0.damping_ratio.total_cmp(&b.0.damping_ratio));
@@ -528,6 +526,22 @@ impl Stability {
 }
 
 /// Im λ > 0 and f in `band`.
+/// A damped request's route (see [`Stability::damped_route`]).
+enum Damped {
+    Base(Arc<DampedPencil>, Vec<f64>, Vec<f64>),
+    /// The dense QR, and the method it reports.
+    Dense(EigenMethod),
+}
+
+/// The method a dense solve reports after `method` found nothing: the
+/// first request at new dampers is no fallback, a failed fast path is.
+fn dense(method: EigenMethod) -> EigenMethod {
+    match method {
+        EigenMethod::DenseQrNewDampers => method,
+        _ => EigenMethod::DenseQrFallback,
+    }
+}
+
 fn within(e: &ComplexEigenvalue, band: Band) -> bool {
     e.imag > 0.0 && band.contains(e.frequency_hz)
 }

@@ -61,10 +61,16 @@ const MUS: [f64; 8] = [0.21, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8];
 
 /// The eigenvalues of every parameter set on one stability, one after the
 /// other: each eigensolve already runs on every core (faer's global
-/// parallelism for the dense QR, rayon for the secular equation).
+/// parallelism for the dense QR, rayon for the secular equation). Damper
+/// settings that several sets share get their damped base first; one used
+/// once is a dense QR.
 fn solve_cases(stability: &Stability, sets: Vec<(String, SolveParameters)>) -> Result<Vec<Case>, PaperError> {
+    let settings: Vec<_> = sets.iter().map(|(_, p)| p.damping).collect();
     sets.into_iter()
         .map(|(label, p)| {
+            if settings.iter().filter(|&&d| d == p.damping).count() > 1 {
+                stability.keep_damped_base(p.damping).map_err(failed(label.clone()))?;
+            }
             let found = stability.band_eigenvalues(&p, BAND).map_err(failed(label.clone()))?;
             Ok(Case::new(label, found))
         })
@@ -106,6 +112,7 @@ impl Onset {
 /// μ_c on `stability` by bisection in `window` (where the static state
 /// exists), to 1e-3.
 fn onset(stability: &Stability, base: &SolveParameters, window: (f64, f64), case: &str) -> Result<Onset, PaperError> {
+    stability.keep_damped_base(base.damping).map_err(failed(case))?;
     let found = bisect(window, UNSTABLE, 1e-3, |mu| {
         stability.eigenvalues(&SolveParameters { mu, ..*base }, BAND).map(|v| v.into_iter().next())
     });
@@ -278,6 +285,7 @@ pub fn studies(
             (format!("our law (dμ/dV = {:.4} s/m)", law_params.slope), law_params),
         ],
     )?;
+    curved.stability.keep_damped_base(damped.damping).map_err(failed("slopes"))?;
     facts.slopes = SLOPES
         .iter()
         .map(|&slope| {
