@@ -33,5 +33,9 @@ pub fn run(args: &PaperArgs) -> Result<(), CliError> {
         report.reused_reductions,
         report.seconds
     );
+    let analyses: f64 = report.analysis_stages.iter().map(|(_, d)| d.as_secs_f64()).sum();
+    let stages: Vec<String> =
+        report.analysis_stages.iter().map(|(name, d)| format!("{name} {:.1} s", d.as_secs_f64())).collect();
+    say!("the normal-mode analyses took {analyses:.0} s of it: {}", stages.join(", "));
     Ok(())
 }

@@ -25,6 +25,8 @@ pub struct AnalysisCache {
     /// The reductions' interior bases, which outlive the analyses: a track
     /// change drops the analysis but not its wheelset.
     components: ComponentCache,
+    /// The stages of every analysis run, for a report of where the time went.
+    spent: Timings,
 }
 
 /// One solve of a scenario through the cache.
@@ -44,6 +46,7 @@ impl AnalysisCache {
             capacity: capacity.max(1),
             runs: 0,
             components: ComponentCache::default(),
+            spent: Timings::default(),
         }
     }
 
@@ -74,7 +77,9 @@ impl AnalysisCache {
         if self.kept.len() == self.capacity {
             self.kept.pop_front();
         }
+        let before = timings.stages().len();
         let analysis = Arc::new(Analysis::run_timed(scenario, Some(&self.components), timings)?);
+        self.spent.extend(&timings.stages()[before..]);
         self.runs += 1;
         self.kept.push_back((key, Arc::clone(&analysis)));
         Ok((analysis, true))
@@ -103,5 +108,10 @@ impl AnalysisCache {
     /// How many of them reused a kept reduction's interior basis.
     pub fn reused_reductions(&self) -> usize {
         self.components.hits()
+    }
+
+    /// The wall time of each stage summed over the analyses run so far.
+    pub fn analysis_stages(&self) -> Vec<(String, std::time::Duration)> {
+        self.spent.by_stage()
     }
 }

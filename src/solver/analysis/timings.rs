@@ -54,4 +54,38 @@ impl Timings {
     pub fn total(&self) -> Duration {
         self.stages.iter().map(|(_, d)| *d).sum()
     }
+
+    /// Appends stages timed elsewhere (another analysis's).
+    pub fn extend(&mut self, stages: &[(String, Duration)]) {
+        self.stages.extend_from_slice(stages);
+    }
+
+    /// The time of each stage name summed over its repeats, in the order the
+    /// names first came.
+    pub fn by_stage(&self) -> Vec<(String, Duration)> {
+        let mut sums: Vec<(String, Duration)> = Vec::new();
+        for (name, d) in &self.stages {
+            match sums.iter_mut().find(|(n, _)| n == name) {
+                Some((_, sum)) => *sum += *d,
+                None => sums.push((name.clone(), *d)),
+            }
+        }
+        sums
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Repeats of a stage name add up under its first place; others keep
+    /// their order.
+    #[test]
+    fn stages_sum_by_name_in_first_seen_order() {
+        let mut t = Timings::default();
+        let ms = Duration::from_millis;
+        t.extend(&[("assembly".into(), ms(3)), ("normal modes".into(), ms(5)), ("assembly".into(), ms(4))]);
+        assert_eq!(t.by_stage(), vec![("assembly".to_string(), ms(7)), ("normal modes".to_string(), ms(5))]);
+        assert_eq!(t.total(), ms(12));
+    }
 }

@@ -351,12 +351,12 @@ pub fn studies(
             stability.band_eigenvalues(&undamped, BAND).map_err(failed(format!("{label}, no damping")))?,
         );
         let (damped_case, onset_undamped, onset_damped) = if cutoff_hz == own_cutoff {
+            // The damped onset's bisection builds the damped base that the
+            // damped case then uses.
+            let (onset_undamped, onset_damped) =
+                (onset(stability, &undamped, window, &label)?, onset(stability, &damped, window, &label)?);
             let d = stability.band_eigenvalues(&damped, BAND).map_err(failed(format!("{label}, damped")))?;
-            (
-                Some(Case::new("damped", d)),
-                Some(onset(stability, &undamped, window, &label)?),
-                Some(onset(stability, &damped, window, &label)?),
-            )
+            (Some(Case::new("damped", d)), Some(onset_undamped), Some(onset_damped))
         } else {
             (None, None, None)
         };

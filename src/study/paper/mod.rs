@@ -48,12 +48,15 @@ pub struct PaperOptions {
 }
 
 /// What a finished report cost.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PaperReport {
     /// Normal-mode analyses run.
     pub analyses: usize,
     /// How many of them reused a kept reduction's interior basis.
     pub reused_reductions: usize,
+    /// The analyses' stages, each summed over them (the rest of `seconds`
+    /// is the complex solves, the searches and the plots).
+    pub analysis_stages: Vec<(String, std::time::Duration)>,
     pub seconds: f64,
 }
 
@@ -209,6 +212,7 @@ pub fn write_report(options: &PaperOptions, progress: &mut dyn FnMut(&str)) -> R
     Ok(PaperReport {
         analyses: analyses.runs(),
         reused_reductions: analyses.reused_reductions(),
+        analysis_stages: analyses.analysis_stages(),
         seconds: started.elapsed().as_secs_f64(),
     })
 }
