@@ -8,8 +8,10 @@
 
 use std::sync::Arc;
 
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::sparse::SparseColMat;
-use faer::{Mat, MatRef};
+use faer::{Accum, Mat, MatRef, Par};
 use rayon::prelude::*;
 
 use crate::solver::numerics::eigen::{CraigBampton, NormalModes};
@@ -44,55 +46,89 @@ impl ModalBasis {
 
     /// Φ c on every tied DOF.
     pub fn combine(&self, c: MatRef<'_, f64>) -> Mat<f64> {
-        let y = &self.modes.vectors * c;
+        self.on_tied((&self.modes.vectors * c).as_ref())
+    }
+
+    /// T y for vectors y in the basis' own coordinates.
+    fn on_tied(&self, y: MatRef<'_, f64>) -> Mat<f64> {
         match &self.map {
-            None => y,
-            Some(map) => map.expand(y.as_ref()),
+            None => y.to_owned(),
+            Some(map) => map.expand(y),
         }
     }
 
     /// Φᵀ A Φ for a sparse symmetric A on the tied DOFs, from the rows of Φ
     /// that A touches (a damper group or a rail's mass touches few of them).
+    /// Only its lower triangle is multiplied out (half the product's work:
+    /// 1.2 s a rail on the 0.6 m solid rail segment), then mirrored.
     pub fn project(&self, a: &SparseColMat<usize, f64>) -> Mat<f64> {
-        let (phi, columns) = self.touched_product(a);
-        let a_phi = Mat::from_fn(phi.nrows(), self.len(), |i, j| columns[j][i]);
-        phi.transpose() * &a_phi
+        let (phi_t, a_phi_t) = self.touched_product(a);
+        let mut p = Mat::zeros(self.len(), self.len());
+        triangular::matmul(
+            p.as_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Replace,
+            &phi_t,
+            BlockStructure::Rectangular,
+            a_phi_t.transpose(),
+            BlockStructure::Rectangular,
+            1.0,
+            Par::rayon(0),
+        );
+        Mat::from_fn(p.nrows(), p.ncols(), |i, j| if i >= j { p[(i, j)] } else { p[(j, i)] })
     }
 
-    /// The diagonal of Φᵀ A Φ: φⱼᵀ A φⱼ for every basis vector.
-    pub fn quadratic_forms(&self, a: &SparseColMat<usize, f64>) -> Vec<f64> {
-        let (phi, columns) = self.touched_product(a);
-        columns
-            .iter()
-            .enumerate()
-            .map(|(j, column)| column.iter().zip(phi.col(j).iter()).map(|(x, y)| x * y).sum())
-            .collect()
+    /// Φᵀ A Φ when the block of the first `known.nrows()` vectors is known (the
+    /// normal modes' projection, which the analysis keeps): only the later
+    /// vectors' columns are formed, as A W on the tied DOFs for those few
+    /// vectors W, carried back by Tᵀ, so Φ's rows are not expanded again
+    /// (1.1 s a rail for the 0.6 m solid rail segment's 36 000 rows).
+    pub fn project_extending(&self, a: &SparseColMat<usize, f64>, known: MatRef<'_, f64>) -> Mat<f64> {
+        let (k, k0) = (self.len(), known.nrows());
+        assert!(known.ncols() == k0 && k0 <= k, "a known block of {k0} x {} for {k} vectors", known.ncols());
+        if k0 == k {
+            return known.to_owned();
+        }
+        let w = self.on_tied(self.modes.vectors.subcols(k0, k - k0));
+        let mut aw = Mat::zeros(a.nrows(), k - k0);
+        sparse_dense_matmul(aw.as_mut(), Accum::Replace, a.as_ref(), w.as_ref(), 1.0, Par::Seq);
+        let aw = match &self.map {
+            None => aw,
+            Some(map) => map.project(aw.as_ref()),
+        };
+        let later = self.modes.vectors.transpose() * &aw;
+        Mat::from_fn(k, k, |i, j| match (i < k0, j < k0) {
+            (true, true) => known[(i, j)],
+            (_, false) => later[(i, j - k0)],
+            (false, true) => later[(j, i - k0)],
+        })
     }
 
-    /// Φ's rows where symmetric A has entries (Φ_s), and the columns of
-    /// A_ss Φ_s, one per basis vector (formed in parallel, each a walk of A).
-    fn touched_product(&self, a: &SparseColMat<usize, f64>) -> (Mat<f64>, Vec<Vec<f64>>) {
+    /// Φ_sᵀ and (A_ss Φ_s)ᵀ, k × |s|, for the rows s of Φ where symmetric A
+    /// has entries: each touched DOF's k values contiguous, so a column of the
+    /// product is a sum of contiguous axpys over that DOF's entries of A
+    /// (the DOFs in parallel). A basis vector at a time, with A's entries
+    /// walked per vector, took 2.9 s a rail on the solid rail segment.
+    fn touched_product(&self, a: &SparseColMat<usize, f64>) -> (Mat<f64>, Mat<f64>) {
         let sym = a.symbolic();
         let touched: Vec<usize> = (0..a.ncols()).filter(|&c| sym.col_ptr()[c + 1] > sym.col_ptr()[c]).collect();
         let mut local = vec![usize::MAX; a.ncols()];
         for (i, &c) in touched.iter().enumerate() {
             local[c] = i;
         }
-        let phi = self.rows(&touched);
-        let columns = (0..self.len())
-            .into_par_iter()
-            .map(|j| {
-                let mut column = vec![0.0; touched.len()];
-                for (ci, &col) in touched.iter().enumerate() {
-                    let x = phi[(ci, j)];
-                    for p in sym.col_ptr()[col]..sym.col_ptr()[col + 1] {
-                        column[local[sym.row_idx()[p]]] += a.val()[p] * x;
-                    }
+        let phi_t = self.rows(&touched).transpose().to_owned();
+        let mut a_phi_t = Mat::zeros(self.len(), touched.len());
+        a_phi_t.par_col_iter_mut().enumerate().for_each(|(ci, column)| {
+            let col = touched[ci];
+            let sum = column.try_as_col_major_mut().expect("an owned matrix's columns are contiguous").as_slice_mut();
+            for p in sym.col_ptr()[col]..sym.col_ptr()[col + 1] {
+                let v = a.val()[p];
+                for (s, x) in sum.iter_mut().zip(phi_t.col_as_slice(local[sym.row_idx()[p]])) {
+                    *s += v * x;
                 }
-                column
-            })
-            .collect();
-        (phi, columns)
+            }
+        });
+        (phi_t, a_phi_t)
     }
 
     /// The modes with ω² ≤ `omega2` (the basis is in ascending order).
@@ -111,5 +147,39 @@ impl ModalBasis {
     pub fn extend(&mut self, extra: NormalModes) {
         self.modes.eigenvalues.extend(&extra.eigenvalues);
         self.modes.vectors = faer::concat![[self.modes.vectors, extra.vectors]];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use faer::sparse::Triplet;
+
+    use super::*;
+
+    /// `project` (the touched rows, the lower triangle mirrored) and
+    /// `project_extending` (a known leading block, the later columns by A W)
+    /// against the dense product Φᵀ A Φ, on a symmetric A that leaves some
+    /// DOFs untouched.
+    #[test]
+    fn projections_equal_the_dense_product() {
+        let (n, k) = (9, 5);
+        let mut entries = Vec::new();
+        for (i, j, v) in [(0, 0, 2.0), (0, 3, -0.5), (3, 3, 1.5), (4, 4, 3.0), (4, 7, 0.25), (7, 7, 1.0), (3, 7, 0.125)] {
+            entries.push(Triplet::new(i, j, v));
+            if i != j {
+                entries.push(Triplet::new(j, i, v));
+            }
+        }
+        let a = SparseColMat::try_new_from_triplets(n, n, &entries).unwrap();
+        let vectors = Mat::from_fn(n, k, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64);
+        let basis = ModalBasis { modes: NormalModes { eigenvalues: vec![1.0; k], vectors }, map: None };
+        let dense = basis.modes.vectors.transpose() * a.to_dense() * &basis.modes.vectors;
+        let apart = |p: &Mat<f64>| (p - &dense).norm_max() / dense.norm_max();
+        let projected = basis.project(&a);
+        assert!(apart(&projected) < 1e-14, "project: {:e}", apart(&projected));
+        for known in 0..=k {
+            let extended = basis.project_extending(&a, dense.submatrix(0, 0, known, known));
+            assert!(apart(&extended) < 1e-14, "{known} known: {:e}", apart(&extended));
+        }
     }
 }

@@ -116,6 +116,11 @@ pub struct NormalModeAnalysis {
     /// Per mode: share of kinetic energy in [high rail, low rail, wheelset]
     /// (sums to 1).
     pub energy_shares: Vec<EnergyShares>,
+    /// Φᵀ M_p Φ over these modes for the high and the low rail (`Part::ALL`
+    /// order): with M-orthonormal modes its diagonal is each rail's energy
+    /// share (the wheelset has the rest), and every projection of
+    /// these modes (`Stability::with_projection`) starts from it.
+    pub rail_mass: [Mat<f64>; 2],
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -183,8 +188,12 @@ impl NormalModeAnalysis {
                 (ModalBasis { modes, map: Some(Arc::new(reduction)) }, report)
             }
         };
-        let energy_shares = timings.time("energy shares", || energy_shares(model, tied, &modes));
-        Ok(NormalModeAnalysis { modes, report, energy_shares })
+        let rail_mass = timings.time("rail mass blocks", || {
+            [Part::HighRail, Part::LowRail].map(|rail| modes.project(&tied.rail_mass(model, rail)))
+        });
+        let energy_shares =
+            (0..modes.len()).map(|j| EnergyShares::from_rails(rail_mass[0][(j, j)], rail_mass[1][(j, j)])).collect();
+        Ok(NormalModeAnalysis { modes, report, energy_shares, rail_mass })
     }
 
     /// The residual-flexibility Ritz pairs of `loads` (columns on the tied
@@ -208,12 +217,4 @@ impl NormalModeAnalysis {
     pub fn frequencies_hz(&self) -> Vec<f64> {
         self.modes.modes.eigenvalues.iter().map(|&w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
     }
-}
-
-/// Share of kinetic energy uᵀ M_p u per part p for u = T φ with
-/// φᵀ (Tᵀ M T) φ = 1: each rail's share through its own (small, banded)
-/// mass block (`TiedSystem::rail_mass`); the wheelset has the rest.
-fn energy_shares(model: &Model, tied: &TiedSystem, modes: &ModalBasis) -> Vec<EnergyShares> {
-    let [high, low] = [Part::HighRail, Part::LowRail].map(|rail| modes.quadratic_forms(&tied.rail_mass(model, rail)));
-    high.iter().zip(&low).map(|(&h, &l)| EnergyShares::from_rails(h, l)).collect()
 }

@@ -240,6 +240,7 @@ impl Stability {
     ) -> Result<Self, EigenError> {
         let reduced = tied.friction.clone();
         let mut basis = analysis.modes.below(cutoff_omega2);
+        let modes = basis.len();
         if projection == Projection::Railmodes {
             // Below the lowest mode: the tied system keeps the wheelset's free spin at 0 Hz.
             let shift = -(2.0 * std::f64::consts::PI * 10.0f64).powi(2);
@@ -247,7 +248,10 @@ impl Stability {
             let extra = analysis.static_corrections(tied, &basis, &loads, shift)?;
             basis.extend(extra);
         }
-        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| basis.project(&tied.rail_mass(model, rail)));
+        let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| {
+            let known = analysis.rail_mass[rail.index()].submatrix(0, 0, modes, modes);
+            basis.project_extending(&tied.rail_mass(model, rail), known)
+        });
         let operator = match projection {
             Projection::Railmodes | Projection::Modes => FrictionOperator::Yuan,
             Projection::Abaqus => FrictionOperator::Abaqus,
