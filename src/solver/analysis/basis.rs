@@ -164,7 +164,8 @@ mod tests {
     fn projections_equal_the_dense_product() {
         let (n, k) = (9, 5);
         let mut entries = Vec::new();
-        for (i, j, v) in [(0, 0, 2.0), (0, 3, -0.5), (3, 3, 1.5), (4, 4, 3.0), (4, 7, 0.25), (7, 7, 1.0), (3, 7, 0.125)] {
+        for (i, j, v) in [(0, 0, 2.0), (0, 3, -0.5), (3, 3, 1.5), (4, 4, 3.0), (4, 7, 0.25), (7, 7, 1.0), (3, 7, 0.125)]
+        {
             entries.push(Triplet::new(i, j, v));
             if i != j {
                 entries.push(Triplet::new(j, i, v));
