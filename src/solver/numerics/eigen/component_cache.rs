@@ -57,8 +57,8 @@ pub(super) struct ComponentBasis {
     /// Ψ = −K_II⁻¹ K_IB and M_II Ψ, interior × boundary.
     pub psi: Mat<f64>,
     pub m_psi: Mat<f64>,
-    /// The interior eigen solve.
-    pub report: SolveReport,
+    /// The interior eigen solves, one per connected part of the interior.
+    pub reports: Vec<SolveReport>,
 }
 
 /// The last interior basis, by its inputs; shared between threads. One slot: a miss frees the

@@ -3,7 +3,8 @@
 //!
 //! The caller names the interior I (DOFs of the component); every other DOF is retained, and
 //! the boundary B is the retained DOFs with a K or M entry to the interior, whether they belong
-//! to the component or not. The interior is represented by its fixed-interface modes Φ_I
+//! to the component or not. An interior in several connected parts (the wheelset and the solid
+//! rail segments) has its basis solved part by part. The interior is represented by its fixed-interface modes Φ_I
 //! (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff above the system's), completed by the
 //! residual-flexibility Ritz vectors of the boundary's inertia loads M_II Ψ (an "enhanced"
 //! Craig–Bampton: on the curved model they took the frequency error below 1200 Hz at an interior
@@ -327,14 +328,78 @@ impl CraigBampton {
     }
 }
 
-/// The interior basis of a component from its inputs: the fixed-interface modes and, on a
-/// thread beside them, the constraint modes and static responses, whose Ritz vectors then
-/// complete the modes. Fills in the interior and completion seconds.
+/// The interior basis of a component from its inputs, solved one connected part of the
+/// interior at a time: the wheelset and each solid rail segment meet only at retained DOFs, so
+/// their blocks of K_II and M_II are uncoupled and the parts' bases together are a basis of the
+/// whole interior. Each part's eigen solve is smaller and seeks only its own modes (the two
+/// 0.6 m solid segments have 38 of the 156 below the interior cutoff, but solved with the
+/// wheelset they cost 14 s of its 18 s Lanczos slice). Fills in the interior and completion
+/// seconds.
 fn interior_basis(
     inputs: &ComponentInputs,
     on_slice: &(dyn Fn(usize, usize) + Sync),
     seconds: &mut ReductionSeconds,
 ) -> Result<ComponentBasis, EigenError> {
+    let parts = connected_parts(&inputs.k_ii, &inputs.m_ii);
+    if let [_] = parts.as_slice() {
+        let part = part_basis(inputs, on_slice, seconds)?;
+        let fixed_interface_modes = part.modes.eigenvalues.len();
+        let mut interior_modes = part.modes;
+        interior_modes.eigenvalues.extend(&part.extra.eigenvalues);
+        interior_modes.vectors = faer::concat![[interior_modes.vectors, part.extra.vectors]];
+        let (psi, m_psi, reports) = (part.psi, part.m_psi, vec![part.report]);
+        return Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, reports });
+    }
+    let solved = parts
+        .iter()
+        .map(|rows| part_basis(&part_inputs(inputs, rows), on_slice, seconds))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The fixed-interface modes of every part first, then every part's corrections.
+    let (n, nb) = (inputs.k_ii.nrows(), inputs.k_ib.len());
+    let fixed_interface_modes: usize = solved.iter().map(|p| p.modes.eigenvalues.len()).sum();
+    let total = fixed_interface_modes + solved.iter().map(|p| p.extra.eigenvalues.len()).sum::<usize>();
+    let mut interior_modes = NormalModes { eigenvalues: vec![0.0; total], vectors: Mat::zeros(n, total) };
+    let (mut psi, mut m_psi) = (Mat::zeros(n, nb), Mat::zeros(n, nb));
+    let (mut fixed_at, mut extra_at) = (0, fixed_interface_modes);
+    for (rows, part) in parts.iter().zip(&solved) {
+        for (modes, at) in [(&part.modes, &mut fixed_at), (&part.extra, &mut extra_at)] {
+            for (c, &omega2) in modes.eigenvalues.iter().enumerate() {
+                interior_modes.eigenvalues[*at + c] = omega2;
+                for (i, &r) in rows.iter().enumerate() {
+                    interior_modes.vectors[(r, *at + c)] = modes.vectors[(i, c)];
+                }
+            }
+            *at += modes.eigenvalues.len();
+        }
+        for c in 0..nb {
+            for (i, &r) in rows.iter().enumerate() {
+                psi[(r, c)] = part.psi[(i, c)];
+                m_psi[(r, c)] = part.m_psi[(i, c)];
+            }
+        }
+    }
+    let reports = solved.into_iter().map(|p| p.report).collect();
+    Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, reports })
+}
+
+/// One connected part's basis, on its own positions.
+struct PartBasis {
+    /// The fixed-interface modes, then the static corrections' Ritz vectors.
+    modes: NormalModes,
+    extra: NormalModes,
+    psi: Mat<f64>,
+    m_psi: Mat<f64>,
+    report: SolveReport,
+}
+
+/// The fixed-interface modes of a connected interior and, on a thread beside them, its
+/// constraint modes and static responses, whose Ritz vectors then complete the modes. Adds to
+/// the interior and completion seconds.
+fn part_basis(
+    inputs: &ComponentInputs,
+    on_slice: &(dyn Fn(usize, usize) + Sync),
+    seconds: &mut ReductionSeconds,
+) -> Result<PartBasis, EigenError> {
     let clock = Instant::now();
     let interior_pencil = Pencil::new(&inputs.k_ii, &inputs.m_ii)?;
     // The interior's modes and its static solves are independent: one core each. On threads
@@ -351,15 +416,82 @@ fn interior_basis(
         };
         (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
     });
-    let (mut interior_modes, report) = solved?;
+    let (modes, report) = solved?;
     let StaticModes { psi, m_psi, corrections } = statics?;
-    seconds.interior = clock.elapsed().as_secs_f64();
-    let extra = ritz_completion(&interior_pencil, &interior_modes, corrections)?;
-    seconds.completion = clock.elapsed().as_secs_f64() - seconds.interior;
-    let fixed_interface_modes = interior_modes.eigenvalues.len();
-    interior_modes.eigenvalues.extend(&extra.eigenvalues);
-    interior_modes.vectors = faer::concat![[interior_modes.vectors, extra.vectors]];
-    Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, report })
+    let solved_at = clock.elapsed().as_secs_f64();
+    seconds.interior += solved_at;
+    let extra = ritz_completion(&interior_pencil, &modes, corrections)?;
+    seconds.completion += clock.elapsed().as_secs_f64() - solved_at;
+    Ok(PartBasis { modes, extra, psi, m_psi, report })
+}
+
+/// The connected parts of the interior (joined where K_II or M_II has an entry), each as its
+/// ascending interior positions, in the order of their first position.
+fn connected_parts(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>) -> Vec<Vec<usize>> {
+    let n = k.nrows();
+    let mut part = vec![usize::MAX; n];
+    let mut parts = Vec::new();
+    for start in 0..n {
+        if part[start] != usize::MAX {
+            continue;
+        }
+        let id = parts.len();
+        part[start] = id;
+        let mut members = vec![start];
+        let mut next = 0;
+        while let Some(&j) = members.get(next) {
+            next += 1;
+            for &i in k.row_idx_of_col_raw(j).iter().chain(m.row_idx_of_col_raw(j)) {
+                if part[i] == usize::MAX {
+                    part[i] = id;
+                    members.push(i);
+                }
+            }
+        }
+        members.sort_unstable();
+        parts.push(members);
+    }
+    parts
+}
+
+/// The inputs restricted to one connected part (`rows`, ascending interior positions): its
+/// blocks, its rows of the boundary coupling and of the loads.
+fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> ComponentInputs {
+    let mut local = vec![usize::MAX; inputs.k_ii.nrows()];
+    for (i, &r) in rows.iter().enumerate() {
+        local[r] = i;
+    }
+    let block = |a: &SparseColMat<usize, f64>| {
+        let entries: Vec<Triplet<usize, usize, f64>> = rows
+            .iter()
+            .flat_map(|&j| {
+                let local = &local;
+                a.row_idx_of_col_raw(j)
+                    .iter()
+                    .zip(a.val_of_col(j))
+                    .map(move |(&i, &v)| Triplet::new(local[i], local[j], v))
+            })
+            .collect();
+        SparseColMat::try_new_from_triplets(rows.len(), rows.len(), &entries)
+            .expect("a connected part's entries lie in the part")
+    };
+    let coupling = |columns: &[Vec<(usize, f64)>]| -> Vec<Vec<(usize, f64)>> {
+        columns
+            .iter()
+            .map(|entries| {
+                entries.iter().filter(|&&(p, _)| local[p] != usize::MAX).map(|&(p, v)| (local[p], v)).collect()
+            })
+            .collect()
+    };
+    ComponentInputs {
+        k_ii: block(&inputs.k_ii),
+        m_ii: block(&inputs.m_ii),
+        k_ib: coupling(&inputs.k_ib),
+        m_ib: coupling(&inputs.m_ib),
+        loads: Mat::from_fn(rows.len(), inputs.loads.ncols(), |i, c| inputs.loads[(rows[i], c)]),
+        lambda_max: inputs.lambda_max,
+        options: inputs.options.clone(),
+    }
 }
 
 /// Ψ = −K_II⁻¹ K_IB, M_II Ψ, and the static responses K_II⁻¹ M_II Ψ to the boundary's inertia
@@ -416,7 +548,7 @@ impl std::fmt::Display for CraigBampton {
             "Craig-Bampton reduction: {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
             self.interior.len(),
             b.fixed_interface_modes,
-            b.report.cutoff.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            b.reports.iter().map(|r| r.cutoff).fold(0.0, f64::max).sqrt() / (2.0 * std::f64::consts::PI),
             b.interior_modes.eigenvalues.len() - b.fixed_interface_modes,
             self.boundary.len(),
             self.dim()
@@ -429,7 +561,13 @@ impl std::fmt::Display for CraigBampton {
                 s.split, s.interior, s.completion, s.assembly
             )?,
         }
-        write!(f, "interior {}", b.report)
+        for (i, report) in b.reports.iter().enumerate() {
+            match b.reports.len() {
+                1 => write!(f, "interior {report}")?,
+                parts => write!(f, "interior part {} of {parts} {report}", i + 1)?,
+            }
+        }
+        Ok(())
     }
 }
 
@@ -577,6 +715,62 @@ mod tests {
         let reduced = untold.stiffness.to_dense().partial_piv_lu().solve(untold.project(named));
         let error = (untold.expand(reduced.as_ref()) - exact.subcols(2, 1)).norm_max();
         assert!(error > 1e-6 * exact.subcols(2, 1).norm_max(), "error {error:e}");
+    }
+
+    /// An interior in two separate stretches of the chain is solved part by part: with every
+    /// interior mode kept the reduced eigenvalues are the closed-form ones, and the static
+    /// responses to boundary loads and to loads named in each part are exact (each part's
+    /// constraint modes and corrections in their own rows).
+    #[test]
+    fn an_interior_in_two_parts_is_reduced_part_by_part_exactly() {
+        let n = 900;
+        let problem = chain(n, ChainEnds::Fixed);
+        let interior: Vec<bool> = (0..n).map(|i| (150..300).contains(&i) || (500..800).contains(&i)).collect();
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let complete = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &interior,
+            Mat::zeros(n, 0).as_ref(),
+            2.0 * problem.eigenvalues[n - 1],
+            &options,
+            None,
+            &|_, _| {},
+        )
+        .unwrap();
+        assert_eq!(complete.basis.reports.len(), 2);
+        assert_eq!((complete.dim(), complete.boundary_len()), (n, 4));
+        let count = 40;
+        let reduced =
+            modes_below(&complete.stiffness, &complete.mass, problem.cutoff_keeping(count), &options).unwrap();
+        assert_eq!(reduced.eigenvalues.len(), count);
+        for (j, &l) in reduced.eigenvalues.iter().enumerate() {
+            let exact = problem.eigenvalue(j);
+            assert!((l - exact).abs() <= 1e-9 * exact, "mode {j}: {l} vs {exact}");
+        }
+        // Loads beside each part, at the chain's end, and inside each part (named).
+        let mut b = Mat::zeros(n, 5);
+        b[(149, 0)] = 1.0;
+        b[(800, 1)] = -1.5;
+        b[(n - 1, 2)] = 2.0;
+        b[(200, 3)] = 3.0;
+        b[(650, 4)] = -0.5;
+        let truncated = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &interior,
+            b.subcols(3, 2),
+            problem.eigenvalue(3),
+            &options,
+            None,
+            &|_, _| {},
+        )
+        .unwrap();
+        assert_eq!(truncated.basis.reports.len(), 2);
+        let solved = truncated.stiffness.to_dense().partial_piv_lu().solve(truncated.project(b.as_ref()));
+        let u = truncated.expand(solved.as_ref());
+        let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
+        assert!((&u - &exact).norm_max() <= 1e-10 * exact.norm_max(), "{:e}", (&u - &exact).norm_max());
     }
 
     /// `a` with `add` on the diagonal entry `d`.
