@@ -142,7 +142,6 @@ impl Backend for SweepBackend {
     /// Stops early, with no result, when a newer sweep is asked for.
     fn run(&mut self, r: &SweepRequest, job: &Job) -> Result<Vec<SweepPoint>, String> {
         let mut points = Vec::with_capacity(r.mus.len());
-        let mut base_kept = false;
         for (k, &mu) in r.mus.iter().enumerate() {
             while self.yield_to.get() && !job.superseded() {
                 job.set_stage("μ sweep paused while solving");
@@ -152,12 +151,11 @@ impl Backend for SweepBackend {
                 return Err("superseded".into());
             }
             let stability = &r.structure.analysis.stability;
-            if !base_kept {
+            if k == 0 && stability.needs_dense_step(&r.parameters) {
                 // Every step shares the dampers: one base for all (built here,
                 // between the solve thread's requests, at new dampers).
                 job.set_stage("μ sweep: damped base (dense step)");
                 stability.keep_damped_base(r.parameters.damping).map_err(|e| e.to_string())?;
-                base_kept = true;
             }
             job.set_stage(&format!("μ sweep {}/{}", k + 1, r.mus.len()));
             let parameters = SolveParameters { mu, ..r.parameters };

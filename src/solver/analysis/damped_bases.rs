@@ -3,9 +3,10 @@
 //! (2.9 s on the curved damped model, `railmodes bench`), worth it only
 //! for a series of μ or slope values at the same dampers; one request at
 //! dampers seen for the first time is served by the dense QR alone (values
-//! only for eigenvalues, 1.4 s; with vectors, 2.4 s). A second request at the same dampers
-//! builds the base, and a caller that knows a series is coming (a sweep, a
-//! threshold search) asks for it up front ([`DampedBases::keep`]).
+//! only for eigenvalues, 1.4 s; with vectors, 2.4 s). A second request at
+//! the same dampers builds the base, and a caller that knows a series is
+//! coming (a sweep, a threshold search) asks for it up front
+//! ([`DampedBases::keep`]).
 
 use std::sync::{Arc, Mutex};
 

@@ -529,7 +529,6 @@ impl Stability {
     }
 }
 
-/// Im λ > 0 and f in `band`.
 /// A damped request's route (see [`Stability::damped_route`]).
 enum Damped {
     Base(Arc<DampedPencil>, Vec<f64>, Vec<f64>),
@@ -546,6 +545,7 @@ fn dense(method: EigenMethod) -> EigenMethod {
     }
 }
 
+/// Im λ > 0 and f in `band`.
 fn within(e: &ComplexEigenvalue, band: Band) -> bool {
     e.imag > 0.0 && band.contains(e.frequency_hz)
 }
