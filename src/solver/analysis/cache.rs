@@ -21,6 +21,9 @@ use crate::solver::scenario::Scenario;
 pub struct AnalysisCache {
     kept: VecDeque<(StructureKey, Arc<Analysis>)>,
     capacity: usize,
+    /// An analysis kept for the cache's whole life, outside the capacity:
+    /// the base that a series of studies keeps coming back to.
+    pinned: Option<(StructureKey, Arc<Analysis>)>,
     runs: usize,
     /// The reductions' interior bases, which outlive the analyses: a track
     /// change drops the analysis but not its wheelset.
@@ -44,6 +47,7 @@ impl AnalysisCache {
         AnalysisCache {
             kept: VecDeque::new(),
             capacity: capacity.max(1),
+            pinned: None,
             runs: 0,
             components: ComponentCache::default(),
             spent: Timings::default(),
@@ -52,8 +56,24 @@ impl AnalysisCache {
 
     /// Whether an analysis for `scenario`'s structure is kept.
     pub fn holds(&self, scenario: &Scenario) -> bool {
+        self.find(&StructureKey::of(scenario)).is_some()
+    }
+
+    /// The kept or pinned analysis of structure `key`.
+    fn find(&self, key: &StructureKey) -> Option<&Arc<Analysis>> {
+        self.pinned.iter().chain(&self.kept).find(|(k, _)| k == key).map(|(_, a)| a)
+    }
+
+    /// [`get`](Self::get), and the analysis stays kept whatever comes after
+    /// (in place of an earlier pinned one), beside the `capacity` others: the
+    /// paper's curved scenario, to which its track studies return between
+    /// their variants. It costs the memory of one more analysis.
+    pub fn pin(&mut self, scenario: &Scenario) -> Result<Arc<Analysis>, AnalysisError> {
+        let analysis = self.get(scenario)?;
         let key = StructureKey::of(scenario);
-        self.kept.iter().any(|(k, _)| *k == key)
+        self.kept.retain(|(k, _)| *k != key);
+        self.pinned = Some((key, Arc::clone(&analysis)));
+        Ok(analysis)
     }
 
     /// The analysis of `scenario`'s structure: a kept one, else a new one.
@@ -71,7 +91,7 @@ impl AnalysisCache {
         timings: &mut Timings,
     ) -> Result<(Arc<Analysis>, bool), AnalysisError> {
         let key = StructureKey::of(scenario);
-        if let Some((_, a)) = self.kept.iter().find(|(k, _)| *k == key) {
+        if let Some(a) = self.find(&key) {
             return Ok((Arc::clone(a), false));
         }
         if self.kept.len() == self.capacity {
@@ -113,5 +133,44 @@ impl AnalysisCache {
     /// The wall time of each stage summed over the analyses run so far.
     pub fn analysis_stages(&self) -> Vec<(String, std::time::Duration)> {
         self.spent.by_stage()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The damped curved scenario on a small model, its rails `length` m long.
+    fn small(length: f64) -> Scenario {
+        let overrides: Vec<String> = [
+            format!("track.rail_length={length}"),
+            "mesh.rail_element_length=0.15".into(),
+            "mesh.wheel_circumferential_divisions=8".into(),
+            "mesh.wheel_element_size=0.08".into(),
+            "analysis.cutoff_hz=1000".into(),
+        ]
+        .to_vec();
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300-damped.toml"));
+        Scenario::from_toml_str(text, "curved-r300-damped", &overrides).unwrap()
+    }
+
+    /// A pinned analysis is served after other structures have come and
+    /// gone through a capacity of one, the very same one (no new run); the
+    /// unpinned ones are dropped as before, and their wheelset reductions
+    /// (the same wheelset on every rail length) are served from the
+    /// component cache.
+    #[test]
+    fn a_pinned_analysis_outlives_the_capacity() {
+        let mut cache = AnalysisCache::new(1);
+        let base = cache.pin(&small(6.0)).unwrap();
+        for length in [5.0, 7.0] {
+            cache.get(&small(length)).unwrap();
+        }
+        assert_eq!(cache.runs(), 3);
+        assert!(cache.holds(&small(6.0)) && cache.holds(&small(7.0)) && !cache.holds(&small(5.0)));
+        assert!(Arc::ptr_eq(&base, &cache.get(&small(6.0)).unwrap()));
+        assert_eq!(cache.runs(), 3);
+        cache.get(&small(5.0)).unwrap();
+        assert_eq!((cache.runs(), cache.reused_reductions()), (4, 3));
     }
 }

@@ -137,7 +137,7 @@ pub fn studies(
     let undamped = SolveParameters::from_scenario(&curved_scenario);
     let damped = SolveParameters::from_scenario(&damped_scenario);
     say!(progress, "solving normal modes of {} ...", curved_scenario.name);
-    let curved = analyses.get(&curved_scenario)?;
+    let curved = analyses.pin(&curved_scenario)?;
     let window = curved
         .model
         .static_problem

@@ -169,7 +169,9 @@ pub fn write_report(options: &PaperOptions, progress: &mut dyn FnMut(&str)) -> R
     let inputs = Inputs::read(options)?;
     // Damping, μ, the friction–velocity slope and the journal loads leave the
     // normal modes alone: every study of the curved track shares one analysis
-    // (the cache tells by the scenarios' structure). One is kept at a time.
+    // (the cache tells by the scenarios' structure). That one is pinned, as
+    // the track studies come back to it among their variants (36 m, the
+    // Fig. 11 base); one other is kept at a time.
     let mut analyses = AnalysisCache::new(1);
     let mut r = Report::new(staging.path());
     let mut facts = Facts::default();

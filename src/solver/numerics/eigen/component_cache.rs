@@ -5,6 +5,7 @@
 //! a normal-mode analysis. The inputs are compared exactly, entry for entry (no hash), so a hit
 //! gives the very basis a new solve would.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -61,14 +62,18 @@ pub(super) struct ComponentBasis {
     pub reports: Vec<SolveReport>,
 }
 
-/// The last interior basis, by its inputs; shared between threads. One slot: a miss frees the
-/// kept basis before the new one is solved, so the cache never holds two (a solid rail's is
-/// hundreds of MB).
+/// The two most recently used interior bases, by their inputs; shared between threads. Two: a
+/// study's base model and its variant of the moment (the paper's curved wheelset and the one at
+/// its threshold angles) both stay, and a miss frees the least recently used basis before the
+/// new one is solved, so the cache never holds three (a solid rail's is hundreds of MB).
 #[derive(Default)]
 pub struct ComponentCache {
-    kept: Mutex<Option<(ComponentInputs, Arc<ComponentBasis>)>>,
+    kept: Mutex<VecDeque<(ComponentInputs, Arc<ComponentBasis>)>>,
     hits: AtomicUsize,
 }
+
+/// How many bases a [`ComponentCache`] keeps.
+const KEPT: usize = 2;
 
 impl ComponentCache {
     /// How many reductions were served from the cache.
@@ -76,24 +81,34 @@ impl ComponentCache {
         self.hits.load(Ordering::Relaxed)
     }
 
-    /// The kept basis if it was computed from inputs equal to `inputs`; otherwise the kept one
-    /// is dropped.
+    /// A kept basis computed from inputs equal to `inputs`, now the most recently used;
+    /// otherwise None, and the least recently used one is dropped if the cache is full.
     pub(super) fn take_matching(&self, inputs: &ComponentInputs) -> Option<Arc<ComponentBasis>> {
         let mut kept = self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        match kept.as_ref() {
-            Some((k, basis)) if k == inputs => {
+        match kept.iter().position(|(k, _)| k == inputs) {
+            Some(at) => {
                 self.hits.fetch_add(1, Ordering::Relaxed);
-                Some(Arc::clone(basis))
+                let entry = kept.remove(at).expect("a found position");
+                let basis = Arc::clone(&entry.1);
+                kept.push_back(entry);
+                Some(basis)
             }
-            _ => {
-                *kept = None;
+            None => {
+                if kept.len() == KEPT {
+                    kept.pop_front();
+                }
                 None
             }
         }
     }
 
-    /// Keeps `basis` in place of the kept one.
+    /// Keeps `basis` as the most recently used, in place of the least recently used one if the
+    /// cache is full.
     pub(super) fn keep(&self, inputs: ComponentInputs, basis: Arc<ComponentBasis>) {
-        *self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some((inputs, basis));
+        let mut kept = self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if kept.len() == KEPT {
+            kept.pop_front();
+        }
+        kept.push_back((inputs, basis));
     }
 }

@@ -786,7 +786,8 @@ mod tests {
 
     /// A cached interior basis serves a pencil changed only outside the component, and the
     /// reduced pencil is then the one a new reduction gives (against an uncached reduction of
-    /// the changed pencil); a change inside the interior is not served.
+    /// the changed pencil); a change inside the interior is not served, and the two most
+    /// recently used bases are kept.
     #[test]
     fn a_cached_interior_basis_serves_only_an_unchanged_component() {
         let n = 600;
@@ -824,5 +825,14 @@ mod tests {
         let inside = with_diagonal(&problem.k, n / 2, 5.0);
         assert!(!reduce(&inside, Some(&cache)).reused);
         assert_eq!(cache.hits(), 1);
+        // Two bases are kept: the first component's is still served beside the changed one's.
+        assert!(reduce(&outside, Some(&cache)).reused);
+        assert_eq!(cache.hits(), 2);
+        // A third interior drops the least recently used (the changed one's), not the first.
+        let elsewhere = with_diagonal(&problem.k, n / 2 + 1, 5.0);
+        assert!(!reduce(&elsewhere, Some(&cache)).reused);
+        assert!(reduce(&problem.k, Some(&cache)).reused);
+        assert!(!reduce(&inside, Some(&cache)).reused);
+        assert_eq!(cache.hits(), 3);
     }
 }
