@@ -6,6 +6,7 @@
 //! for), so the reduced form is never expanded whole: that saves the n × k
 //! product (0.9 s on the curved model) and its 313 MB.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -57,12 +58,23 @@ impl ModalBasis {
         }
     }
 
-    /// Φᵀ A Φ for a sparse symmetric A on the tied DOFs, from the rows of Φ
-    /// that A touches (a damper group or a rail's mass touches few of them).
-    /// Only its lower triangle is multiplied out (half the product's work:
-    /// 1.2 s a rail on the 0.6 m solid rail segment), then mirrored.
+    /// A symmetric A on the tied DOFs in the basis' own coordinates: itself, or Tᵀ A T by the
+    /// reduction's blocks (`CraigBampton::reduce`), so that the reduced vectors are never
+    /// expanded: for a rail's mass on the 0.6 m solid rail segment that read only the segment's
+    /// interior rows of the reduction's basis instead of expanding every mode on them.
+    fn own<'a>(&self, a: &'a SparseColMat<usize, f64>) -> Cow<'a, SparseColMat<usize, f64>> {
+        match &self.map {
+            None => Cow::Borrowed(a),
+            Some(map) => Cow::Owned(map.reduce(a)),
+        }
+    }
+
+    /// Φᵀ A Φ for a sparse symmetric A on the tied DOFs, from the rows of the
+    /// basis vectors that A (in their own coordinates) touches: a damper group
+    /// or a rail's mass touches few of them. Only its lower triangle is
+    /// multiplied out (half the product's work), then mirrored.
     pub fn project(&self, a: &SparseColMat<usize, f64>) -> Mat<f64> {
-        let (phi_t, a_phi_t) = self.touched_product(a);
+        let (phi_t, a_phi_t) = self.touched_product(&self.own(a));
         let mut p = Mat::zeros(self.len(), self.len());
         triangular::matmul(
             p.as_mut(),
@@ -80,22 +92,24 @@ impl ModalBasis {
 
     /// Φᵀ A Φ when the block of the first `known.nrows()` vectors is known (the
     /// normal modes' projection, which the analysis keeps): only the later
-    /// vectors' columns are formed, as A W on the tied DOFs for those few
-    /// vectors W, carried back by Tᵀ, so Φ's rows are not expanded again
-    /// (1.1 s a rail for the 0.6 m solid rail segment's 36 000 rows).
+    /// vectors' columns are formed, as A W for those few vectors W in the
+    /// basis' own coordinates.
     pub fn project_extending(&self, a: &SparseColMat<usize, f64>, known: MatRef<'_, f64>) -> Mat<f64> {
         let (k, k0) = (self.len(), known.nrows());
         assert!(known.ncols() == k0 && k0 <= k, "a known block of {k0} x {} for {k} vectors", known.ncols());
         if k0 == k {
             return known.to_owned();
         }
-        let w = self.on_tied(self.modes.vectors.subcols(k0, k - k0));
+        let a = self.own(a);
         let mut aw = Mat::zeros(a.nrows(), k - k0);
-        sparse_dense_matmul(aw.as_mut(), Accum::Replace, a.as_ref(), w.as_ref(), 1.0, Par::Seq);
-        let aw = match &self.map {
-            None => aw,
-            Some(map) => map.project(aw.as_ref()),
-        };
+        sparse_dense_matmul(
+            aw.as_mut(),
+            Accum::Replace,
+            a.as_ref().as_ref(),
+            self.modes.vectors.subcols(k0, k - k0),
+            1.0,
+            Par::Seq,
+        );
         let later = self.modes.vectors.transpose() * &aw;
         Mat::from_fn(k, k, |i, j| match (i < k0, j < k0) {
             (true, true) => known[(i, j)],
@@ -104,11 +118,12 @@ impl ModalBasis {
         })
     }
 
-    /// Φ_sᵀ and (A_ss Φ_s)ᵀ, k × |s|, for the rows s of Φ where symmetric A
-    /// has entries: each touched DOF's k values contiguous, so a column of the
-    /// product is a sum of contiguous axpys over that DOF's entries of A
-    /// (the DOFs in parallel). A basis vector at a time, with A's entries
-    /// walked per vector, took 2.9 s a rail on the solid rail segment.
+    /// Yᵀ_s and (A_ss Y_s)ᵀ, k × |s|, for the rows s of the vectors Y (own
+    /// coordinates) where symmetric A (own coordinates) has entries: each
+    /// touched row's k values contiguous, so a column of the product is a sum
+    /// of contiguous axpys over that row's entries of A (the rows in
+    /// parallel). A basis vector at a time, with A's entries walked per
+    /// vector, took 2.9 s a rail on the solid rail segment.
     fn touched_product(&self, a: &SparseColMat<usize, f64>) -> (Mat<f64>, Mat<f64>) {
         let sym = a.symbolic();
         let touched: Vec<usize> = (0..a.ncols()).filter(|&c| sym.col_ptr()[c + 1] > sym.col_ptr()[c]).collect();
@@ -116,7 +131,8 @@ impl ModalBasis {
         for (i, &c) in touched.iter().enumerate() {
             local[c] = i;
         }
-        let phi_t = self.rows(&touched).transpose().to_owned();
+        let y = &self.modes.vectors;
+        let phi_t = Mat::from_fn(self.len(), touched.len(), |j, i| y[(touched[i], j)]);
         let mut a_phi_t = Mat::zeros(self.len(), touched.len());
         a_phi_t.par_col_iter_mut().enumerate().for_each(|(ci, column)| {
             let col = touched[ci];

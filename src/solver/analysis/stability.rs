@@ -582,8 +582,9 @@ mod tests {
     use crate::solver::numerics::qep::quadratic_eigenvector;
 
     /// The damped curved scenario on a small model (6 m rails, coarse wheel
-    /// mesh, low cutoff) so that every mode can be expanded in a unit test.
-    fn small_damped() -> (Analysis, SolveParameters) {
+    /// mesh, low cutoff) so that every mode can be expanded in a unit test,
+    /// with `extra` overrides.
+    fn small_damped(extra: &[&str]) -> (Analysis, SolveParameters) {
         let overrides: Vec<String> = [
             "track.rail_length=6.0",
             "mesh.rail_element_length=0.15",
@@ -591,8 +592,10 @@ mod tests {
             "mesh.wheel_element_size=0.08",
             "analysis.cutoff_hz=1500",
         ]
-        .map(String::from)
-        .to_vec();
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect();
         let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300-damped.toml"));
         let scenario = Scenario::from_toml_str(text, "curved-r300-damped", &overrides).unwrap();
         let analysis = Analysis::run(&scenario).unwrap();
@@ -608,7 +611,21 @@ mod tests {
     /// undamped (k × k form).
     #[test]
     fn modal_locations_and_mac_equal_full_model_values() {
-        let (analysis, damped) = small_damped();
+        let (analysis, damped) = small_damped(&[]);
+        assert_modal_values_equal_full_model_values(&analysis, damped);
+    }
+
+    /// The same with a solid rail segment at the wheelset, whose interior the
+    /// rails' mass blocks reach (read by the reduction's blocks,
+    /// `CraigBampton::reduce`, not on expanded modes).
+    #[test]
+    fn modal_locations_and_mac_equal_full_model_values_with_a_solid_rail_segment() {
+        let (analysis, damped) = small_damped(&["track.solid_length=0.3", "mesh.rail_section_size=0.03"]);
+        assert!(analysis.model.scenario.track.solid_length > 0.0);
+        assert_modal_values_equal_full_model_values(&analysis, damped);
+    }
+
+    fn assert_modal_values_equal_full_model_values(analysis: &Analysis, damped: SolveParameters) {
         let band = Band::new(20.0, 750.0).unwrap();
         for params in [damped, SolveParameters { damping: Dampers::NONE, ..damped }] {
             let solution = analysis.solve(&params, band, Shapes::All).unwrap();

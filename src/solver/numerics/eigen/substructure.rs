@@ -29,8 +29,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, MatRef, Par};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::{Accum, Mat, MatRef, Par};
 
 use super::component_cache::{ComponentBasis, ComponentCache, ComponentInputs};
 use super::dense::{generalized_symmetric, symmetric_part};
@@ -305,6 +306,99 @@ impl CraigBampton {
                 phi_rows * y_modal + psi_rows * &y_boundary
             }
         }
+    }
+
+    /// Tᵀ A T: a symmetric matrix on the full DOFs (a rail's mass, a damper group) in the
+    /// reduced coordinates, sparse, by the blocks the reduced pencil is made of, so that Yᵀ (Tᵀ A
+    /// T) Y needs no expansion of Y: only the interior rows s where A has entries are read
+    /// (the solid rail segment's, none on the wheelset). With u_I = Φ q + Ψ u_B and V = [Φ_s Ψ_s]:
+    /// A_RR as it is, Vᵀ A_ss V on the modal and boundary coordinates, Vᵀ A_sR on their
+    /// coupling to the retained DOFs C that A joins to the interior. The columns of V that are
+    /// zero on s (another part's modes) are left out.
+    pub fn reduce(&self, a: &SparseColMat<usize, f64>) -> SparseColMat<usize, f64> {
+        assert!(a.nrows() == self.slot.len() && a.ncols() == self.slot.len(), "A is not on the full DOFs");
+        let (nr, nq, nb) = (self.retained.len(), self.basis.interior_modes.eigenvalues.len(), self.boundary.len());
+        let interior = |d: usize| match self.slot[d] {
+            Slot::Interior(p) => Some(p),
+            Slot::Retained(_) => None,
+        };
+        // The retained block as it is; the touched interior DOFs s (rows of A's entries, in
+        // ascending order) and the retained DOFs C that A joins to them.
+        let mut entries = Vec::new();
+        let (mut is_touched, mut coupled_of, mut coupled) =
+            (vec![false; a.ncols()], vec![usize::MAX; a.ncols()], Vec::new());
+        for (j, (&slot_j, coupled_j)) in self.slot.iter().zip(coupled_of.iter_mut()).enumerate() {
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                match (self.slot[i], slot_j) {
+                    (Slot::Retained(ri), Slot::Retained(rj)) => entries.push(Triplet::new(ri, rj, v)),
+                    (Slot::Interior(_), other) => {
+                        is_touched[i] = true;
+                        if matches!(other, Slot::Retained(_)) && *coupled_j == usize::MAX {
+                            *coupled_j = coupled.len();
+                            coupled.push(j);
+                        }
+                    }
+                    (Slot::Retained(_), Slot::Interior(_)) => {}
+                }
+            }
+        }
+        let touched: Vec<usize> = (0..a.ncols()).filter(|&d| is_touched[d]).collect();
+        if !touched.is_empty() {
+            let mut local = vec![usize::MAX; a.ncols()];
+            for (l, &d) in touched.iter().enumerate() {
+                local[d] = l;
+            }
+            // V's columns that are not zero on s: on a solid rail segment's rows, that segment's
+            // own modes and the constraint modes, not the wheelset's modes.
+            let (phi, psi) = (&self.basis.interior_modes.vectors, &self.basis.psi);
+            let value = |d: usize, c: usize| {
+                let p = interior(d).expect("a touched DOF is interior");
+                if c < nq {
+                    phi[(p, c)]
+                } else {
+                    psi[(p, c - nq)]
+                }
+            };
+            let columns: Vec<usize> = (0..nq + nb).filter(|&c| touched.iter().any(|&d| value(d, c) != 0.0)).collect();
+            let v = Mat::from_fn(touched.len(), columns.len(), |i, c| value(touched[i], columns[c]));
+            // A_ss in CSC on the local numbering (columns and rows ascending as in A), and A_sC.
+            let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+            let mut a_sc = Mat::<f64>::zeros(touched.len(), coupled.len());
+            for &j in &touched {
+                for (&i, &x) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    match interior(i) {
+                        Some(_) => {
+                            row_idx.push(local[i]);
+                            values.push(x);
+                        }
+                        None => a_sc[(local[j], coupled_of[i])] += x,
+                    }
+                }
+                col_ptr.push(row_idx.len());
+            }
+            let symbolic = SymbolicSparseColMat::new_checked(touched.len(), touched.len(), col_ptr, None, row_idx);
+            let a_ss = SparseColMat::new(symbolic, values);
+            let mut a_v = Mat::zeros(touched.len(), columns.len());
+            sparse_dense_matmul(a_v.as_mut(), Accum::Replace, a_ss.as_ref(), v.as_ref(), 1.0, Par::rayon(0));
+            let g = symmetric_part(v.transpose() * &a_v);
+            let h = v.transpose() * &a_sc;
+            // Reduced position of column c of V: a modal coordinate, then a boundary DOF.
+            let at = |c: usize| if columns[c] < nq { nr + columns[c] } else { self.boundary[columns[c] - nq] };
+            for c in 0..columns.len() {
+                for r in 0..columns.len() {
+                    entries.push(Triplet::new(at(r), at(c), g[(r, c)]));
+                }
+                for (k, &d) in coupled.iter().enumerate() {
+                    let rc = match self.slot[d] {
+                        Slot::Retained(rc) => rc,
+                        Slot::Interior(_) => unreachable!("a coupled DOF is retained"),
+                    };
+                    entries.push(Triplet::new(at(c), rc, h[(c, k)]));
+                    entries.push(Triplet::new(rc, at(c), h[(c, k)]));
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(nr + nq, nr + nq, &entries).expect("the reduced entries lie in the pencil")
     }
 
     /// Tᵀ b: loads (columns of `b`, on the full DOFs) on the reduced DOFs.
@@ -782,6 +876,61 @@ mod tests {
             }
         }
         SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &entries).unwrap()
+    }
+
+    /// `reduce` (the blocks, only the touched interior rows read) equals the dense Tᵀ A T, T
+    /// formed by expanding the identity, for a symmetric A with entries inside the interior,
+    /// across its boundary, from the interior to a retained DOF beyond the boundary and among
+    /// retained DOFs alone; an A with no interior entries stays A_RR, entry for entry.
+    #[test]
+    fn a_matrix_reduced_by_blocks_equals_the_dense_product() {
+        let n = 120;
+        let problem = chain(n, ChainEnds::Fixed);
+        let interior = middle(n, 1, 3);
+        let (first, last) = (n / 3, 2 * n / 3 - 1);
+        assert!(interior[first] && interior[last] && !interior[first - 1] && !interior[last + 1]);
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let loads = Mat::zeros(n, 0);
+        let cb = CraigBampton::new(
+            &problem.k,
+            &problem.m,
+            &interior,
+            loads.as_ref(),
+            problem.eigenvalue(8),
+            &options,
+            None,
+            &|_, _| {},
+        )
+        .unwrap();
+        let symmetric = |pairs: &[(usize, usize, f64)]| {
+            let mut entries = Vec::new();
+            for &(i, j, v) in pairs {
+                entries.push(Triplet::new(i, j, v));
+                if i != j {
+                    entries.push(Triplet::new(j, i, v));
+                }
+            }
+            SparseColMat::try_new_from_triplets(n, n, &entries).unwrap()
+        };
+        let a = symmetric(&[
+            (first + 2, first + 2, 2.0),
+            (first + 2, first + 5, -0.5),
+            (first, first - 1, 0.3),
+            (first + 3, 0, 0.7),
+            (last, last + 1, 0.4),
+            (last, last, 1.25),
+            (1, 1, 1.5),
+            (0, 2, 0.2),
+        ]);
+        let t = cb.expand(Mat::<f64>::identity(cb.dim(), cb.dim()).as_ref());
+        let dense = t.transpose() * a.to_dense() * &t;
+        let apart = (cb.reduce(&a).to_dense() - &dense).norm_max() / dense.norm_max();
+        assert!(apart < 1e-13, "{apart:e}");
+        let outside = symmetric(&[(1, 1, 1.5), (0, 2, 0.2), (last + 3, last + 4, -0.25)]);
+        let reduced = cb.reduce(&outside);
+        assert_eq!(reduced.compute_nnz(), outside.compute_nnz());
+        let dense = t.transpose() * outside.to_dense() * &t;
+        assert_eq!((reduced.to_dense() - &dense).norm_max(), 0.0);
     }
 
     /// A cached interior basis serves a pencil changed only outside the component, and the
