@@ -1,9 +1,10 @@
-//! Interior bases of Craig–Bampton reductions kept by what they were computed from, so that a
-//! scenario that changes only what lies outside a component (the sleeper supports, the rail
-//! length, a sleeper-bay offset) reuses the wheelset's fixed-interface modes, constraint modes
-//! and static corrections instead of solving them again: on the curved scenario that is most of
-//! a normal-mode analysis. The inputs are compared exactly, entry for entry (no hash), so a hit
-//! gives the very basis a new solve would.
+//! Interior bases of Craig–Bampton reductions kept part by part (each connected part of an
+//! interior: the wheelset, each solid rail segment) by what they were computed from, so that a
+//! scenario that changes only what lies outside a part (the sleeper supports, the rail length, a
+//! sleeper-bay offset for the wheelset; the wheel mesh for a solid rail segment) reuses that
+//! part's fixed-interface modes, constraint modes and static corrections instead of solving them
+//! again: on the curved scenario that is most of a normal-mode analysis. The inputs are compared
+//! exactly, entry for entry (no hash), so a hit gives the very basis a new solve would.
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -14,9 +15,9 @@ use faer::Mat;
 
 use super::slicing::{LanczosOptions, NormalModes, SolveReport};
 
-/// Everything a component's interior basis is computed from: the interior blocks, their
-/// coupling to the boundary (boundary DOFs in order, entries as (interior position, value)),
-/// the interior loads, the interior cutoff and the eigen solver's settings.
+/// Everything one connected part's interior basis is computed from: its blocks, its coupling to
+/// the boundary DOFs it touches (in the component's boundary order, entries as (part position,
+/// value)), its rows of the interior loads, the interior cutoff and the eigen solver's settings.
 pub(super) struct ComponentInputs {
     pub k_ii: SparseColMat<usize, f64>,
     pub m_ii: SparseColMat<usize, f64>,
@@ -47,68 +48,71 @@ impl PartialEq for ComponentInputs {
     }
 }
 
-/// A component's interior basis: what [`super::CraigBampton`] keeps of the interior beside the
-/// reduced pencil, whose retained blocks it assembles anew each time.
-pub(super) struct ComponentBasis {
+/// One connected part's interior basis, on the part's own positions: what [`super::CraigBampton`]
+/// keeps of it beside the reduced pencil, whose blocks it assembles anew each time.
+pub(super) struct PartBasis {
     /// M_II-orthonormal, diagonalising K_II: the fixed-interface modes, then the static
     /// corrections' Ritz vectors.
-    pub interior_modes: NormalModes,
-    /// How many of `interior_modes` are fixed-interface modes.
+    pub modes: NormalModes,
+    /// How many of `modes` are fixed-interface modes.
     pub fixed_interface_modes: usize,
-    /// Ψ = −K_II⁻¹ K_IB and M_II Ψ, interior × boundary.
+    /// Ψ = −K_II⁻¹ K_IB and M_II Ψ, part positions × the boundary DOFs the part touches.
     pub psi: Mat<f64>,
     pub m_psi: Mat<f64>,
-    /// The interior eigen solves, one per connected part of the interior.
-    pub reports: Vec<SolveReport>,
+    /// The part's interior eigen solve.
+    pub report: SolveReport,
 }
 
-/// The two most recently used interior bases, by their inputs; shared between threads. Two: a
+/// A part's basis with the inputs it was computed from.
+pub(super) struct KeptPart {
+    pub inputs: ComponentInputs,
+    pub basis: Arc<PartBasis>,
+}
+
+/// The parts of the two most recent reductions, by their inputs; shared between threads. Two: a
 /// study's base model and its variant of the moment (the paper's curved wheelset and the one at
-/// its threshold angles) both stay, and a miss frees the least recently used basis before the
-/// new one is solved, so the cache never holds three (a solid rail's is hundreds of MB).
+/// its threshold angles) both stay. A reduction with a new part drops the oldest reduction's
+/// parts (those it does not reuse) before solving, so the cache never holds the parts of three
+/// (a solid rail segment's basis is hundreds of MB).
 #[derive(Default)]
 pub struct ComponentCache {
-    kept: Mutex<VecDeque<(ComponentInputs, Arc<ComponentBasis>)>>,
+    /// Newest last.
+    kept: Mutex<VecDeque<Vec<Arc<KeptPart>>>>,
     hits: AtomicUsize,
 }
 
-/// How many bases a [`ComponentCache`] keeps.
-const KEPT: usize = 2;
+/// How many reductions' parts a [`ComponentCache`] keeps.
+const REDUCTIONS: usize = 2;
 
 impl ComponentCache {
-    /// How many reductions were served from the cache.
+    /// How many reductions reused a kept basis for at least one of their parts.
     pub fn hits(&self) -> usize {
         self.hits.load(Ordering::Relaxed)
     }
 
-    /// A kept basis computed from inputs equal to `inputs`, now the most recently used;
-    /// otherwise None, and the least recently used one is dropped if the cache is full.
-    pub(super) fn take_matching(&self, inputs: &ComponentInputs) -> Option<Arc<ComponentBasis>> {
+    /// For each part's inputs, the kept part computed from equal inputs, if any. Where some part
+    /// is new and the cache is full, the oldest reduction's parts are dropped now.
+    pub(super) fn matching(&self, parts: &[&ComponentInputs]) -> Vec<Option<Arc<KeptPart>>> {
         let mut kept = self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        match kept.iter().position(|(k, _)| k == inputs) {
-            Some(at) => {
-                self.hits.fetch_add(1, Ordering::Relaxed);
-                let entry = kept.remove(at).expect("a found position");
-                let basis = Arc::clone(&entry.1);
-                kept.push_back(entry);
-                Some(basis)
-            }
-            None => {
-                if kept.len() == KEPT {
-                    kept.pop_front();
-                }
-                None
-            }
+        let found: Vec<Option<Arc<KeptPart>>> =
+            parts.iter().map(|&inputs| kept.iter().flatten().find(|k| k.inputs == *inputs).cloned()).collect();
+        if found.iter().any(Option::is_some) {
+            self.hits.fetch_add(1, Ordering::Relaxed);
         }
-    }
-
-    /// Keeps `basis` as the most recently used, in place of the least recently used one if the
-    /// cache is full.
-    pub(super) fn keep(&self, inputs: ComponentInputs, basis: Arc<ComponentBasis>) {
-        let mut kept = self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if kept.len() == KEPT {
+        if found.iter().any(Option::is_none) && kept.len() == REDUCTIONS {
             kept.pop_front();
         }
-        kept.push_back((inputs, basis));
+        found
+    }
+
+    /// Keeps one reduction's parts as the newest, in place of a kept reduction made of some of
+    /// the same parts, else of the oldest one if full.
+    pub(super) fn keep(&self, parts: Vec<Arc<KeptPart>>) {
+        let mut kept = self.kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        kept.retain(|reduction| !reduction.iter().all(|k| parts.iter().any(|p| Arc::ptr_eq(p, k))));
+        if kept.len() == REDUCTIONS {
+            kept.pop_front();
+        }
+        kept.push_back(parts);
     }
 }

@@ -33,7 +33,7 @@ use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Accum, Mat, MatRef, Par};
 
-use super::component_cache::{ComponentBasis, ComponentCache, ComponentInputs};
+use super::component_cache::{ComponentCache, ComponentInputs, KeptPart, PartBasis};
 use super::dense::{generalized_symmetric, symmetric_part};
 use super::ldlt::ShiftInverter;
 use super::pencil::Pencil;
@@ -54,10 +54,13 @@ pub struct CraigBampton {
     boundary: Vec<usize>,
     /// Where each full DOF went.
     slot: Vec<Slot>,
-    /// The interior's basis (its modes are the reduced pencil's last DOFs) and constraint modes.
-    basis: Arc<ComponentBasis>,
-    /// Whether `basis` came from a [`ComponentCache`] instead of a new solve.
-    pub reused: bool,
+    /// The interior's connected parts with their bases: their modes are the reduced pencil's
+    /// last DOFs, part after part.
+    parts: Vec<InteriorPart>,
+    /// Part and position in it of each interior position.
+    part_of: Vec<(usize, usize)>,
+    /// How many parts' bases came from a [`ComponentCache`] instead of a new solve.
+    pub reused_parts: usize,
     /// Tᵀ K T and Tᵀ M T on [retained DOFs, modal coordinates].
     pub stiffness: SparseColMat<usize, f64>,
     pub mass: SparseColMat<usize, f64>,
@@ -72,6 +75,27 @@ enum Slot {
     Retained(usize),
     /// Position in the interior (a row of Φ_I and Ψ).
     Interior(usize),
+}
+
+/// A connected part of the interior (the wheelset, a solid rail segment) in the reduction.
+struct InteriorPart {
+    /// Its interior positions, ascending: the rows of its basis.
+    rows: Vec<usize>,
+    /// Position in the component's boundary of each column of its Ψ, ascending.
+    boundary: Vec<usize>,
+    /// Its first modal coordinate among the interior modes.
+    offset: usize,
+    basis: Arc<PartBasis>,
+    /// Whether `basis` came from a [`ComponentCache`].
+    reused: bool,
+}
+
+impl InteriorPart {
+    /// Ψ's entry at the part's position `local` and the component's boundary column `column`:
+    /// zero where the part does not touch that boundary DOF.
+    fn psi(&self, local: usize, column: usize) -> f64 {
+        self.boundary.binary_search(&column).map_or(0.0, |c| self.basis.psi[(local, c)])
+    }
 }
 
 /// Where [`CraigBampton::new`]'s time went, wall seconds.
@@ -164,38 +188,90 @@ impl CraigBampton {
             lambda_max: interior_lambda_max,
             options: options.clone(),
         };
-        seconds.split = lap(&mut clock);
-        let kept = cache.and_then(|c| c.take_matching(&inputs));
-        let reused = kept.is_some();
-        let basis = match kept {
-            Some(basis) => basis,
-            None => Arc::new(interior_basis(&inputs, on_slice, &mut seconds)?),
+        let rows_of_parts = connected_parts(&inputs.k_ii, &inputs.m_ii);
+        let (k_ib, m_ib) = (inputs.k_ib.clone(), inputs.m_ib.clone());
+        // One part (the beams-only wheelset) touches every boundary DOF: its inputs are the
+        // interior's.
+        let split: Vec<(Vec<usize>, ComponentInputs)> = match rows_of_parts.len() {
+            1 => vec![((0..boundary.len()).collect(), inputs)],
+            _ => rows_of_parts.iter().map(|rows| part_inputs(&inputs, rows)).collect(),
         };
+        seconds.split = lap(&mut clock);
+        let found = match cache {
+            Some(cache) => cache.matching(&split.iter().map(|(_, i)| i).collect::<Vec<_>>()),
+            None => vec![None; split.len()],
+        };
+        let (mut parts, mut kept_parts, mut offset) = (Vec::new(), Vec::new(), 0);
+        for ((rows, (columns, part_inputs)), found) in rows_of_parts.into_iter().zip(split).zip(found) {
+            let (kept, reused) = match found {
+                Some(kept) => (kept, true),
+                None => {
+                    let basis = Arc::new(part_basis(&part_inputs, on_slice, &mut seconds)?);
+                    (Arc::new(KeptPart { inputs: part_inputs, basis }), false)
+                }
+            };
+            let basis = Arc::clone(&kept.basis);
+            kept_parts.push(kept);
+            let modes = basis.modes.eigenvalues.len();
+            parts.push(InteriorPart { rows, boundary: columns, offset, basis, reused });
+            offset += modes;
+        }
+        if let Some(cache) = cache {
+            cache.keep(kept_parts);
+        }
         clock = Instant::now();
-        let (k_ib, m_ib) = (&inputs.k_ib, &inputs.m_ib);
-        let (psi, m_psi, interior_modes) = (&basis.psi, &basis.m_psi, &basis.interior_modes);
+        let mut part_of = vec![(0, 0); interior.len()];
+        for (i, part) in parts.iter().enumerate() {
+            for (local, &p) in part.rows.iter().enumerate() {
+                part_of[p] = (i, local);
+            }
+        }
+        let psi = |p: usize, c: usize| {
+            let (i, local) = part_of[p];
+            parts[i].psi(local, c)
+        };
 
         // The boundary block of Tᵀ A T adds to A_BB: K_BI Ψ for K (Ψᵀ(K_II Ψ + K_IB) = 0), and
-        // M_BI Ψ + Ψᵀ M_IB + Ψᵀ M_II Ψ for M.
+        // M_BI Ψ + Ψᵀ M_IB + Ψᵀ M_II Ψ for M; Ψᵀ M_II Ψ part by part (M_II does not join them).
         let nb = boundary.len();
         let times_psi = |entries: &[Vec<(usize, f64)>]| {
-            Mat::from_fn(nb, nb, |b, c| entries[b].iter().map(|&(p, v)| v * psi[(p, c)]).sum::<f64>())
+            Mat::from_fn(nb, nb, |b, c| entries[b].iter().map(|&(p, v)| v * psi(p, c)).sum::<f64>())
         };
-        let k_bb = symmetric_part(times_psi(k_ib));
-        let m_bi_psi = times_psi(m_ib);
-        let m_bb = symmetric_part(&m_bi_psi + m_bi_psi.transpose() + psi.transpose() * m_psi);
-        // The modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB).
-        let phi = &interior_modes.vectors;
-        let mut m_qb = phi.transpose() * m_psi;
-        for (c, entries) in m_ib.iter().enumerate() {
-            for &(p, v) in entries {
-                for q in 0..phi.ncols() {
-                    m_qb[(q, c)] += v * phi[(p, q)];
+        let k_bb = symmetric_part(times_psi(&k_ib));
+        let m_bi_psi = times_psi(&m_ib);
+        let mut psi_m_psi = Mat::<f64>::zeros(nb, nb);
+        for part in &parts {
+            let own = part.basis.psi.transpose() * &part.basis.m_psi;
+            for (b, &cb) in part.boundary.iter().enumerate() {
+                for (a, &ca) in part.boundary.iter().enumerate() {
+                    psi_m_psi[(ca, cb)] += own[(a, b)];
                 }
             }
         }
+        let m_bb = symmetric_part(&m_bi_psi + m_bi_psi.transpose() + psi_m_psi);
+        // The modal–boundary mass coupling Φ_Iᵀ(M_II Ψ + M_IB), each part's modes on its rows.
+        let nq = offset;
+        let mut m_qb = Mat::<f64>::zeros(nq, nb);
+        for part in &parts {
+            let own = part.basis.modes.vectors.transpose() * &part.basis.m_psi;
+            for (b, &cb) in part.boundary.iter().enumerate() {
+                for q in 0..own.nrows() {
+                    m_qb[(part.offset + q, cb)] = own[(q, b)];
+                }
+            }
+        }
+        for (c, entries) in m_ib.iter().enumerate() {
+            for &(p, v) in entries {
+                let (i, local) = part_of[p];
+                let (phi, offset) = (&parts[i].basis.modes.vectors, parts[i].offset);
+                for q in 0..phi.ncols() {
+                    m_qb[(offset + q, c)] += v * phi[(local, q)];
+                }
+            }
+        }
+        let omega2: Vec<f64> = parts.iter().flat_map(|p| p.basis.modes.eigenvalues.iter().copied()).collect();
 
-        let (nr, nq) = (retained.len(), interior_modes.eigenvalues.len());
+        let nr = retained.len();
         let reduced = |a: &SparseColMat<usize, f64>, boundary_terms: &Mat<f64>, modal: &dyn Fn(usize) -> f64| {
             let mut entries = Vec::new();
             for (rc, &j) in retained.iter().enumerate() {
@@ -215,7 +291,6 @@ impl CraigBampton {
             }
             entries
         };
-        let omega2 = &interior_modes.eigenvalues;
         let stiffness_entries = reduced(k, &k_bb, &|q| omega2[q]);
         let mut mass_entries = reduced(m, &m_bb, &|_| 1.0);
         for (c, &rc) in boundary.iter().enumerate() {
@@ -235,15 +310,18 @@ impl CraigBampton {
         let slot = (0..n)
             .map(|d| if is_interior[d] { Slot::Interior(position[d]) } else { Slot::Retained(position[d]) })
             .collect();
-        if let (Some(cache), false) = (cache, reused) {
-            cache.keep(inputs, Arc::clone(&basis));
-        }
-        Ok(CraigBampton { stiffness, mass, slot, seconds, retained, interior, boundary, basis, reused })
+        let reused_parts = parts.iter().filter(|p| p.reused).count();
+        Ok(CraigBampton { stiffness, mass, slot, seconds, retained, interior, boundary, parts, part_of, reused_parts })
     }
 
     /// Size of the reduced pencil.
     pub fn dim(&self) -> usize {
-        self.retained.len() + self.basis.interior_modes.eigenvalues.len()
+        self.retained.len() + self.modal_len()
+    }
+
+    /// Number of interior modes (fixed-interface modes and static corrections) over all parts.
+    fn modal_len(&self) -> usize {
+        self.parts.iter().map(|p| p.basis.modes.eigenvalues.len()).sum()
     }
 
     /// Number of boundary DOFs (constraint modes).
@@ -292,20 +370,45 @@ impl CraigBampton {
         out
     }
 
-    /// Φ_I y_q + Ψ y_B on the interior positions `rows` (all of them for None).
+    /// Φ_I y_q + Ψ y_B on the interior positions `rows` (all of them for None), part by part.
     fn interior_rows(&self, y: MatRef<'_, f64>, rows: Option<&[usize]>) -> Mat<f64> {
         let nr = self.retained.len();
-        let y_modal = y.subrows(nr, y.nrows() - nr);
-        let y_boundary = Mat::from_fn(self.boundary.len(), y.ncols(), |b, c| y[(self.boundary[b], c)]);
-        let (phi, psi) = (&self.basis.interior_modes.vectors, &self.basis.psi);
-        match rows {
-            None => phi * y_modal + psi * &y_boundary,
-            Some(rows) => {
-                let phi_rows = Mat::from_fn(rows.len(), phi.ncols(), |i, q| phi[(rows[i], q)]);
-                let psi_rows = Mat::from_fn(rows.len(), psi.ncols(), |i, b| psi[(rows[i], b)]);
-                phi_rows * y_modal + psi_rows * &y_boundary
+        let mut out = Mat::zeros(rows.map_or(self.interior.len(), <[usize]>::len), y.ncols());
+        for (i, part) in self.parts.iter().enumerate() {
+            let (phi, psi) = (&part.basis.modes.vectors, &part.basis.psi);
+            let y_modal = y.subrows(nr + part.offset, phi.ncols());
+            let y_boundary =
+                Mat::from_fn(part.boundary.len(), y.ncols(), |b, c| y[(self.boundary[part.boundary[b]], c)]);
+            match rows {
+                None => {
+                    let values = phi * y_modal + psi * &y_boundary;
+                    for c in 0..y.ncols() {
+                        for (local, &p) in part.rows.iter().enumerate() {
+                            out[(p, c)] = values[(local, c)];
+                        }
+                    }
+                }
+                Some(rows) => {
+                    let (at, local): (Vec<usize>, Vec<usize>) = rows
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(k, &p)| (self.part_of[p].0 == i).then_some((k, self.part_of[p].1)))
+                        .unzip();
+                    if at.is_empty() {
+                        continue;
+                    }
+                    let phi_rows = Mat::from_fn(local.len(), phi.ncols(), |r, q| phi[(local[r], q)]);
+                    let psi_rows = Mat::from_fn(local.len(), psi.ncols(), |r, b| psi[(local[r], b)]);
+                    let values = phi_rows * y_modal + psi_rows * &y_boundary;
+                    for c in 0..y.ncols() {
+                        for (r, &k) in at.iter().enumerate() {
+                            out[(k, c)] = values[(r, c)];
+                        }
+                    }
+                }
             }
         }
+        out
     }
 
     /// Tᵀ A T: a symmetric matrix on the full DOFs (a rail's mass, a damper group) in the
@@ -317,7 +420,7 @@ impl CraigBampton {
     /// zero on s (another part's modes) are left out.
     pub fn reduce(&self, a: &SparseColMat<usize, f64>) -> SparseColMat<usize, f64> {
         assert!(a.nrows() == self.slot.len() && a.ncols() == self.slot.len(), "A is not on the full DOFs");
-        let (nr, nq, nb) = (self.retained.len(), self.basis.interior_modes.eigenvalues.len(), self.boundary.len());
+        let (nr, nq) = (self.retained.len(), self.modal_len());
         let interior = |d: usize| match self.slot[d] {
             Slot::Interior(p) => Some(p),
             Slot::Retained(_) => None,
@@ -348,18 +451,32 @@ impl CraigBampton {
             for (l, &d) in touched.iter().enumerate() {
                 local[d] = l;
             }
-            // V's columns that are not zero on s: on a solid rail segment's rows, that segment's
-            // own modes and the constraint modes, not the wheelset's modes.
-            let (phi, psi) = (&self.basis.interior_modes.vectors, &self.basis.psi);
+            // V's columns of the parts that s reaches (on a solid rail segment's rows, that
+            // segment's own modes and constraint modes, not the wheelset's modes).
+            let mut reached = vec![false; self.parts.len()];
+            for &d in &touched {
+                reached[self.part_of[interior(d).expect("a touched DOF is interior")].0] = true;
+            }
+            let mut columns: Vec<usize> = Vec::new();
+            let mut boundary_columns: Vec<usize> = Vec::new();
+            for (part, _) in self.parts.iter().zip(&reached).filter(|(_, &r)| r) {
+                columns.extend(part.offset..part.offset + part.basis.modes.eigenvalues.len());
+                boundary_columns.extend(&part.boundary);
+            }
+            boundary_columns.sort_unstable();
+            boundary_columns.dedup();
+            columns.extend(boundary_columns.iter().map(|&b| nq + b));
             let value = |d: usize, c: usize| {
-                let p = interior(d).expect("a touched DOF is interior");
-                if c < nq {
-                    phi[(p, c)]
-                } else {
-                    psi[(p, c - nq)]
+                let (i, local) = self.part_of[interior(d).expect("a touched DOF is interior")];
+                let part = &self.parts[i];
+                match c.checked_sub(nq) {
+                    Some(b) => part.psi(local, b),
+                    None => match c.checked_sub(part.offset) {
+                        Some(q) if q < part.basis.modes.eigenvalues.len() => part.basis.modes.vectors[(local, q)],
+                        _ => 0.0,
+                    },
                 }
             };
-            let columns: Vec<usize> = (0..nq + nb).filter(|&c| touched.iter().any(|&d| value(d, c) != 0.0)).collect();
             let v = Mat::from_fn(touched.len(), columns.len(), |i, c| value(touched[i], columns[c]));
             // A_ss in CSC on the local numbering (columns and rows ascending as in A), and A_sC.
             let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
@@ -403,92 +520,32 @@ impl CraigBampton {
 
     /// Tᵀ b: loads (columns of `b`, on the full DOFs) on the reduced DOFs.
     pub fn project(&self, b: MatRef<'_, f64>) -> Mat<f64> {
-        let b_interior = Mat::from_fn(self.interior.len(), b.ncols(), |p, c| b[(self.interior[p], c)]);
-        let modal = self.basis.interior_modes.vectors.transpose() * &b_interior;
-        let boundary = self.basis.psi.transpose() * &b_interior;
         let nr = self.retained.len();
-        let mut out =
-            Mat::from_fn(
-                self.dim(),
-                b.ncols(),
-                |r, c| if r < nr { b[(self.retained[r], c)] } else { modal[(r - nr, c)] },
-            );
-        for (i, &r) in self.boundary.iter().enumerate() {
+        let mut out = Mat::from_fn(self.dim(), b.ncols(), |r, c| if r < nr { b[(self.retained[r], c)] } else { 0.0 });
+        for part in &self.parts {
+            let b_part = Mat::from_fn(part.rows.len(), b.ncols(), |l, c| b[(self.interior[part.rows[l]], c)]);
+            let modal = part.basis.modes.vectors.transpose() * &b_part;
+            let boundary = part.basis.psi.transpose() * &b_part;
             for c in 0..b.ncols() {
-                out[(r, c)] += boundary[(i, c)];
+                for q in 0..modal.nrows() {
+                    out[(nr + part.offset + q, c)] = modal[(q, c)];
+                }
+                for (i, &column) in part.boundary.iter().enumerate() {
+                    out[(self.boundary[column], c)] += boundary[(i, c)];
+                }
             }
         }
         out
     }
 }
 
-/// The interior basis of a component from its inputs, solved one connected part of the
-/// interior at a time: the wheelset and each solid rail segment meet only at retained DOFs, so
-/// their blocks of K_II and M_II are uncoupled and the parts' bases together are a basis of the
-/// whole interior. Each part's eigen solve is smaller and seeks only its own modes (the two
-/// 0.6 m solid segments have 38 of the 156 below the interior cutoff, but solved with the
-/// wheelset they cost 14 s of its 18 s Lanczos slice). Fills in the interior and completion
-/// seconds.
-fn interior_basis(
-    inputs: &ComponentInputs,
-    on_slice: &(dyn Fn(usize, usize) + Sync),
-    seconds: &mut ReductionSeconds,
-) -> Result<ComponentBasis, EigenError> {
-    let parts = connected_parts(&inputs.k_ii, &inputs.m_ii);
-    if let [_] = parts.as_slice() {
-        let part = part_basis(inputs, on_slice, seconds)?;
-        let fixed_interface_modes = part.modes.eigenvalues.len();
-        let mut interior_modes = part.modes;
-        interior_modes.eigenvalues.extend(&part.extra.eigenvalues);
-        interior_modes.vectors = faer::concat![[interior_modes.vectors, part.extra.vectors]];
-        let (psi, m_psi, reports) = (part.psi, part.m_psi, vec![part.report]);
-        return Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, reports });
-    }
-    let solved = parts
-        .iter()
-        .map(|rows| part_basis(&part_inputs(inputs, rows), on_slice, seconds))
-        .collect::<Result<Vec<_>, _>>()?;
-    // The fixed-interface modes of every part first, then every part's corrections.
-    let (n, nb) = (inputs.k_ii.nrows(), inputs.k_ib.len());
-    let fixed_interface_modes: usize = solved.iter().map(|p| p.modes.eigenvalues.len()).sum();
-    let total = fixed_interface_modes + solved.iter().map(|p| p.extra.eigenvalues.len()).sum::<usize>();
-    let mut interior_modes = NormalModes { eigenvalues: vec![0.0; total], vectors: Mat::zeros(n, total) };
-    let (mut psi, mut m_psi) = (Mat::zeros(n, nb), Mat::zeros(n, nb));
-    let (mut fixed_at, mut extra_at) = (0, fixed_interface_modes);
-    for (rows, part) in parts.iter().zip(&solved) {
-        for (modes, at) in [(&part.modes, &mut fixed_at), (&part.extra, &mut extra_at)] {
-            for (c, &omega2) in modes.eigenvalues.iter().enumerate() {
-                interior_modes.eigenvalues[*at + c] = omega2;
-                for (i, &r) in rows.iter().enumerate() {
-                    interior_modes.vectors[(r, *at + c)] = modes.vectors[(i, c)];
-                }
-            }
-            *at += modes.eigenvalues.len();
-        }
-        for c in 0..nb {
-            for (i, &r) in rows.iter().enumerate() {
-                psi[(r, c)] = part.psi[(i, c)];
-                m_psi[(r, c)] = part.m_psi[(i, c)];
-            }
-        }
-    }
-    let reports = solved.into_iter().map(|p| p.report).collect();
-    Ok(ComponentBasis { interior_modes, fixed_interface_modes, psi, m_psi, reports })
-}
-
-/// One connected part's basis, on its own positions.
-struct PartBasis {
-    /// The fixed-interface modes, then the static corrections' Ritz vectors.
-    modes: NormalModes,
-    extra: NormalModes,
-    psi: Mat<f64>,
-    m_psi: Mat<f64>,
-    report: SolveReport,
-}
-
-/// The fixed-interface modes of a connected interior and, on a thread beside them, its
-/// constraint modes and static responses, whose Ritz vectors then complete the modes. Adds to
-/// the interior and completion seconds.
+/// The fixed-interface modes of a connected part of the interior and, on a thread beside them,
+/// its constraint modes and static responses, whose Ritz vectors then complete the modes. Adds
+/// to the interior and completion seconds. The wheelset and each solid rail segment meet only at
+/// retained DOFs, so their blocks of K_II and M_II are uncoupled and the parts' bases together
+/// are a basis of the whole interior; each part's eigen solve is smaller and seeks only its own
+/// modes (the two 0.6 m solid segments have 38 of the 156 below the interior cutoff, but solved
+/// with the wheelset they cost 14 s of its 18 s Lanczos slice).
 fn part_basis(
     inputs: &ComponentInputs,
     on_slice: &(dyn Fn(usize, usize) + Sync),
@@ -510,13 +567,16 @@ fn part_basis(
         };
         (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
     });
-    let (modes, report) = solved?;
+    let (mut modes, report) = solved?;
     let StaticModes { psi, m_psi, corrections } = statics?;
     let solved_at = clock.elapsed().as_secs_f64();
     seconds.interior += solved_at;
     let extra = ritz_completion(&interior_pencil, &modes, corrections)?;
     seconds.completion += clock.elapsed().as_secs_f64() - solved_at;
-    Ok(PartBasis { modes, extra, psi, m_psi, report })
+    let fixed_interface_modes = modes.eigenvalues.len();
+    modes.eigenvalues.extend(&extra.eigenvalues);
+    modes.vectors = faer::concat![[modes.vectors, extra.vectors]];
+    Ok(PartBasis { modes, fixed_interface_modes, psi, m_psi, report })
 }
 
 /// The connected parts of the interior (joined where K_II or M_II has an entry), each as its
@@ -549,8 +609,10 @@ fn connected_parts(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>) -
 }
 
 /// The inputs restricted to one connected part (`rows`, ascending interior positions): its
-/// blocks, its rows of the boundary coupling and of the loads.
-fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> ComponentInputs {
+/// blocks, its rows of the loads, and its coupling to the boundary DOFs it touches, whose
+/// positions in the component's boundary come first. So a part's inputs do not change with
+/// another part's boundary.
+fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> (Vec<usize>, ComponentInputs) {
     let mut local = vec![usize::MAX; inputs.k_ii.nrows()];
     for (i, &r) in rows.iter().enumerate() {
         local[r] = i;
@@ -569,23 +631,28 @@ fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> ComponentInputs {
         SparseColMat::try_new_from_triplets(rows.len(), rows.len(), &entries)
             .expect("a connected part's entries lie in the part")
     };
-    let coupling = |columns: &[Vec<(usize, f64)>]| -> Vec<Vec<(usize, f64)>> {
-        columns
-            .iter()
-            .map(|entries| {
-                entries.iter().filter(|&&(p, _)| local[p] != usize::MAX).map(|&(p, v)| (local[p], v)).collect()
-            })
-            .collect()
+    let within = |entries: &[(usize, f64)]| -> Vec<(usize, f64)> {
+        entries.iter().filter(|&&(p, _)| local[p] != usize::MAX).map(|&(p, v)| (local[p], v)).collect()
     };
-    ComponentInputs {
+    let (mut columns, mut k_ib, mut m_ib) = (Vec::new(), Vec::new(), Vec::new());
+    for (c, (k, m)) in inputs.k_ib.iter().zip(&inputs.m_ib).enumerate() {
+        let (k, m) = (within(k), within(m));
+        if !k.is_empty() || !m.is_empty() {
+            columns.push(c);
+            k_ib.push(k);
+            m_ib.push(m);
+        }
+    }
+    let part = ComponentInputs {
         k_ii: block(&inputs.k_ii),
         m_ii: block(&inputs.m_ii),
-        k_ib: coupling(&inputs.k_ib),
-        m_ib: coupling(&inputs.m_ib),
+        k_ib,
+        m_ib,
         loads: Mat::from_fn(rows.len(), inputs.loads.ncols(), |i, c| inputs.loads[(rows[i], c)]),
         lambda_max: inputs.lambda_max,
         options: inputs.options.clone(),
-    }
+    };
+    (columns, part)
 }
 
 /// Ψ = −K_II⁻¹ K_IB, M_II Ψ, and the static responses K_II⁻¹ M_II Ψ to the boundary's inertia
@@ -636,29 +703,32 @@ fn dense_modes_below(
 
 impl std::fmt::Display for CraigBampton {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (s, b) = (&self.seconds, &self.basis);
+        let s = &self.seconds;
+        let fixed: usize = self.parts.iter().map(|p| p.basis.fixed_interface_modes).sum();
+        let cutoff = self.parts.iter().map(|p| p.basis.report.cutoff).fold(0.0, f64::max);
         writeln!(
             f,
-            "Craig-Bampton reduction: {} interior DOFs -> {} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
+            "Craig-Bampton reduction: {} interior DOFs -> {fixed} fixed-interface modes below {:.0} Hz + {} static corrections; {} boundary DOFs kept; reduced pencil {} DOFs",
             self.interior.len(),
-            b.fixed_interface_modes,
-            b.reports.iter().map(|r| r.cutoff).fold(0.0, f64::max).sqrt() / (2.0 * std::f64::consts::PI),
-            b.interior_modes.eigenvalues.len() - b.fixed_interface_modes,
+            cutoff.sqrt() / (2.0 * std::f64::consts::PI),
+            self.modal_len() - fixed,
             self.boundary.len(),
             self.dim()
         )?;
-        match self.reused {
-            true => writeln!(f, "  interior basis reused (same interior, boundary coupling and loads as a kept one)")?,
-            false => writeln!(
-                f,
-                "  split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
-                s.split, s.interior, s.completion, s.assembly
-            )?,
+        let timings = format!(
+            "split {:.3} s, interior modes beside the static solves {:.3} s, corrections {:.3} s, reduced pencil {:.3} s",
+            s.split, s.interior, s.completion, s.assembly
+        );
+        match (self.reused_parts, self.parts.len()) {
+            (r, n) if r == n => writeln!(f, "  interior basis reused (same interior, boundary coupling and loads as a kept one)")?,
+            (0, _) => writeln!(f, "  {timings}")?,
+            (r, n) => writeln!(f, "  {r} of {n} interior parts reused (same blocks, boundary coupling and loads as a kept one); {timings}")?,
         }
-        for (i, report) in b.reports.iter().enumerate() {
-            match b.reports.len() {
-                1 => write!(f, "interior {report}")?,
-                parts => write!(f, "interior part {} of {parts} {report}", i + 1)?,
+        for (i, part) in self.parts.iter().enumerate() {
+            let reused = if part.reused { " (reused)" } else { "" };
+            match self.parts.len() {
+                1 => write!(f, "interior{reused} {}", part.basis.report)?,
+                n => write!(f, "interior part {} of {n}{reused} {}", i + 1, part.basis.report)?,
             }
         }
         Ok(())
@@ -832,7 +902,7 @@ mod tests {
             &|_, _| {},
         )
         .unwrap();
-        assert_eq!(complete.basis.reports.len(), 2);
+        assert_eq!(complete.parts.len(), 2);
         assert_eq!((complete.dim(), complete.boundary_len()), (n, 4));
         let count = 40;
         let reduced =
@@ -860,7 +930,7 @@ mod tests {
             &|_, _| {},
         )
         .unwrap();
-        assert_eq!(truncated.basis.reports.len(), 2);
+        assert_eq!(truncated.parts.len(), 2);
         let solved = truncated.stiffness.to_dense().partial_piv_lu().solve(truncated.project(b.as_ref()));
         let u = truncated.expand(solved.as_ref());
         let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
@@ -876,6 +946,48 @@ mod tests {
             }
         }
         SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &entries).unwrap()
+    }
+
+    /// A change inside one part of a two-part interior solves that part alone again: the other
+    /// part's basis is served from the cache, and the reduced pencil and the expansion equal an
+    /// uncached reduction of the changed pencil's; a change outside both serves both.
+    #[test]
+    fn a_changed_part_alone_is_solved_again() {
+        let n = 900;
+        let problem = chain(n, ChainEnds::Fixed);
+        let interior: Vec<bool> = (0..n).map(|i| (150..300).contains(&i) || (500..800).contains(&i)).collect();
+        let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
+        let cache = ComponentCache::default();
+        let reduce = |k: &SparseColMat<usize, f64>, cache: Option<&ComponentCache>| {
+            let loads = Mat::zeros(n, 0);
+            CraigBampton::new(
+                k,
+                &problem.m,
+                &interior,
+                loads.as_ref(),
+                problem.eigenvalue(6),
+                &options,
+                cache,
+                &|_, _| {},
+            )
+            .unwrap()
+        };
+        assert_eq!(reduce(&problem.k, Some(&cache)).reused_parts, 0);
+        let changed = with_diagonal(&problem.k, 650, 5.0);
+        let served = reduce(&changed, Some(&cache));
+        assert_eq!((served.parts.len(), served.reused_parts), (2, 1));
+        assert!(served.parts[0].reused && !served.parts[1].reused);
+        let fresh = reduce(&changed, None);
+        for (a, b) in [(&served.stiffness, &fresh.stiffness), (&served.mass, &fresh.mass)] {
+            let (a, b) = (a.to_dense(), b.to_dense());
+            assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
+        }
+        let y = Mat::from_fn(served.dim(), 3, |i, c| ((i * 5 + c * 3) % 7) as f64 - 3.0);
+        let (a, b) = (served.expand(y.as_ref()), fresh.expand(y.as_ref()));
+        assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
+        let outside = with_diagonal(&changed, 0, 5.0);
+        assert_eq!(reduce(&outside, Some(&cache)).reused_parts, 2);
+        assert_eq!(cache.hits(), 2);
     }
 
     /// `reduce` (the blocks, only the touched interior rows read) equals the dense Tᵀ A T, T
@@ -959,11 +1071,11 @@ mod tests {
             .unwrap()
         };
         let first = reduce(&problem.k, Some(&cache));
-        assert!(!first.reused);
+        assert_eq!(first.reused_parts, 0);
         // A spring to ground at the chain's first DOF, outside the interior and its boundary.
         let outside = with_diagonal(&problem.k, 0, 5.0);
         let served = reduce(&outside, Some(&cache));
-        assert!(served.reused);
+        assert_eq!(served.reused_parts, 1);
         assert_eq!(cache.hits(), 1);
         let fresh = reduce(&outside, None);
         for (a, b) in [(&served.stiffness, &fresh.stiffness), (&served.mass, &fresh.mass)] {
@@ -972,16 +1084,16 @@ mod tests {
         }
         assert!((served.stiffness.to_dense() - first.stiffness.to_dense()).norm_max() > 1.0, "the change is seen");
         let inside = with_diagonal(&problem.k, n / 2, 5.0);
-        assert!(!reduce(&inside, Some(&cache)).reused);
+        assert_eq!(reduce(&inside, Some(&cache)).reused_parts, 0);
         assert_eq!(cache.hits(), 1);
         // Two bases are kept: the first component's is still served beside the changed one's.
-        assert!(reduce(&outside, Some(&cache)).reused);
+        assert_eq!(reduce(&outside, Some(&cache)).reused_parts, 1);
         assert_eq!(cache.hits(), 2);
         // A third interior drops the least recently used (the changed one's), not the first.
         let elsewhere = with_diagonal(&problem.k, n / 2 + 1, 5.0);
-        assert!(!reduce(&elsewhere, Some(&cache)).reused);
-        assert!(reduce(&problem.k, Some(&cache)).reused);
-        assert!(!reduce(&inside, Some(&cache)).reused);
+        assert_eq!(reduce(&elsewhere, Some(&cache)).reused_parts, 0);
+        assert_eq!(reduce(&problem.k, Some(&cache)).reused_parts, 1);
+        assert_eq!(reduce(&inside, Some(&cache)).reused_parts, 0);
         assert_eq!(cache.hits(), 3);
     }
 }
