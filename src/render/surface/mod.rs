@@ -48,12 +48,32 @@ pub enum Interpolation {
     /// A point of a rail's surface: the section point `point`, with
     /// `offset_a` = ∂r/∂a along the outline; b is x itself.
     Beam { point: SectionPoint, offset_a: DVec3 },
-    /// A point of a spring glyph, between its end on a rail (`anchor`,
-    /// carried by the rail section) and its fixed end: u = w u_anchor with
-    /// the weight w falling linearly from 1 to 0 along the glyph, so the coil
-    /// stretches and compresses with the rail; `weight_a` = ∂w/∂a along the
-    /// coil's wire, and the weight is constant round the wire (∂w/∂b = 0).
-    Glyph { anchor: SectionPoint, weight: f64, weight_a: f64 },
+    /// A point of a spring glyph, between its end on a rail (`anchor`) and
+    /// its fixed end: u = w u_anchor with the weight w falling linearly from
+    /// 1 to 0 along the glyph, so the coil stretches and compresses with the
+    /// rail; `weight_a` = ∂w/∂a along the coil's wire, and the weight is
+    /// constant round the wire (∂w/∂b = 0).
+    Glyph { anchor: GlyphAnchor, weight: f64, weight_a: f64 },
+}
+
+/// What a spring glyph's rail end moves with.
+#[derive(Clone, Copy, Debug)]
+pub enum GlyphAnchor {
+    /// A point carried by a beam rail's cross-section.
+    Section(SectionPoint),
+    /// A node of a solid rail segment (its first DOF; ux, uy, uz follow):
+    /// the foot node that one of the support's springs acts on.
+    Node(usize),
+}
+
+impl GlyphAnchor {
+    /// Displacement of the anchor from a real DOF vector.
+    pub fn displacement(&self, dofs: &[f64]) -> DVec3 {
+        match self {
+            GlyphAnchor::Section(point) => point.displacement(dofs),
+            GlyphAnchor::Node(d) => DVec3::new(dofs[*d], dofs[d + 1], dofs[d + 2]),
+        }
+    }
 }
 
 /// A point carried rigidly by a rail cross-section: on the beam element

@@ -2,7 +2,9 @@
 //! (k_L) spring–dampers to ground, drawn as coils of wire.
 //!
 //! Each coil runs from a point carried by its rail's cross-section (the end
-//! that moves with the mode) to a fixed point on the sleeper; in between the
+//! that moves with the mode; under a solid rail segment, the foot node
+//! nearest to it that the support's springs act on) to a fixed point on the
+//! sleeper; in between the
 //! displacement falls linearly ([`Interpolation::Glyph`]), so the GPU
 //! stretches and compresses the coil with the same Re/Im vertex data as the
 //! rest of the scene and nothing is rebuilt per frame. The vertical coils
@@ -16,11 +18,12 @@ use std::ops::Range;
 
 use glam::{DVec2, DVec3};
 
+use crate::solver::model::contact::Side;
 use crate::solver::model::section::RailProfile;
 use crate::solver::model::track::RailLayout;
 use crate::solver::model::{Model, SupportKind};
 
-use super::{Interpolation, SceneGeometry, SectionPoint, SpringDirection, SpringGlyph};
+use super::{GlyphAnchor, Interpolation, SceneGeometry, SectionPoint, SpringDirection, SpringGlyph};
 use crate::render::primitives::{Layer, SurfaceKind};
 
 /// A coil's shape: radius of the helix, radius of the wire, turns.
@@ -82,20 +85,27 @@ pub(super) fn add_springs(geometry: &mut SceneGeometry, model: &Model, sleeper_t
         let field = (rail.axis_origin.y - centre_y).signum();
         let edge = rail.frame.to_global(foot_edge(&model.profile, field) - rail.profile_centroid);
         let x: Vec<f64> = rail.nodes.iter().map(|&n| model.positions[n].x).collect();
+        let solid_gap = rail.solid.as_ref().map(|s| s.gap);
         for support in &layout.supports {
-            // Supports under a solid segment act on its foot nodes; their glyphs are not drawn yet.
-            let Some((e, xi)) =
-                element_at(&x, support.x).filter(|&(e, _)| rail.solid.as_ref().is_none_or(|s| s.gap != e))
-            else {
+            let Some((e, xi)) = element_at(&x, support.x) else {
                 continue;
             };
             let (a, b) = (rail.nodes[e], rail.nodes[e + 1]);
             let axis = model.positions[a].lerp(model.positions[b], xi);
-            let anchor = |offset: DVec3| SectionPoint {
-                first_dofs: [model.first_dof[a], model.first_dof[b]],
-                length: x[e + 1] - x[e],
-                xi,
-                offset,
+            // Under a solid segment the springs act on its foot nodes: a coil moves with the
+            // node of its direction's springs at this sleeper nearest to its rail end.
+            let anchor = |offset: DVec3, direction: usize| -> Option<GlyphAnchor> {
+                if solid_gap == Some(e) {
+                    let node = nearest_support_node(model, rail.side, direction, support.x, axis + offset)?;
+                    Some(GlyphAnchor::Node(model.first_dof[node]))
+                } else {
+                    Some(GlyphAnchor::Section(SectionPoint {
+                        first_dofs: [model.first_dof[a], model.first_dof[b]],
+                        length: x[e + 1] - x[e],
+                        xi,
+                        offset,
+                    }))
+                }
             };
             let detail = if support.x.abs() <= NEAR_REACH { &NEAR_DETAIL } else { &FAR_DETAIL };
             let glyph = |direction, rail_end, fixed_end, vertices| SpringGlyph {
@@ -111,15 +121,15 @@ pub(super) fn add_springs(geometry: &mut SceneGeometry, model: &Model, sleeper_t
             for &offset in &vertical {
                 let top = axis + offset;
                 let bottom = DVec3::new(top.x, top.y, sleeper_top);
-                if top.z > bottom.z {
-                    let vertices = push_coil(geometry, &VERTICAL_COIL, detail, top, bottom, anchor(offset));
+                if let (true, Some(anchor)) = (top.z > bottom.z, anchor(offset, 2)) {
+                    let vertices = push_coil(geometry, &VERTICAL_COIL, detail, top, bottom, anchor);
                     geometry.springs.push(glyph(SpringDirection::Vertical, top, bottom, vertices));
                 }
             }
-            if has_lateral {
+            if let (true, Some(anchor)) = (has_lateral, anchor(edge, 1)) {
                 let foot = axis + edge;
                 let post_face = foot + field * LATERAL_LENGTH * DVec3::Y;
-                let vertices = push_coil(geometry, &LATERAL_COIL, detail, foot, post_face, anchor(edge));
+                let vertices = push_coil(geometry, &LATERAL_COIL, detail, foot, post_face, anchor);
                 geometry.springs.push(glyph(SpringDirection::Lateral, foot, post_face, vertices));
                 let back = post_face.y + field * POST_THICKNESS;
                 geometry.push_box(
@@ -135,6 +145,23 @@ pub(super) fn add_springs(geometry: &mut SceneGeometry, model: &Model, sleeper_t
             geometry.end_chunk(start);
         }
     }
+}
+
+/// Of the solid foot nodes (3 DOFs) that the `side` rail's sleeper springs along `direction` act
+/// on at the sleeper at `sleeper_x` (within half its width), the one nearest to `point`.
+fn nearest_support_node(model: &Model, side: Side, direction: usize, sleeper_x: f64, point: DVec3) -> Option<usize> {
+    let half_width = model.scenario.track.sleeper_width / 2.0 + 1e-9;
+    model
+        .supports
+        .iter()
+        .filter(|s| {
+            s.kind == SupportKind::Sleeper(side)
+                && s.axis == direction
+                && model.node_dofs(s.node) == 3
+                && (model.positions[s.node].x - sleeper_x).abs() <= half_width
+        })
+        .map(|s| s.node)
+        .min_by(|&m, &n| model.positions[m].distance(point).total_cmp(&model.positions[n].distance(point)))
 }
 
 /// The element holding x along a rail with node positions `rail_x`, and ξ there.
@@ -161,7 +188,7 @@ fn push_coil(
     detail: &Detail,
     rail_end: DVec3,
     fixed_end: DVec3,
-    anchor: SectionPoint,
+    anchor: GlyphAnchor,
 ) -> Range<u32> {
     let axis = fixed_end - rail_end;
     let e3 = axis.normalize();
@@ -221,6 +248,64 @@ mod tests {
         assert_eq!(element_at(&x, 0.25), None);
     }
 
+    /// Under a solid rail segment the sleepers keep their three coils, each
+    /// moving with a foot node that a spring of its direction acts on at its
+    /// sleeper, within a few centimetres of the coil's rail end: a shape that
+    /// moves that node alone by u moves the rail-end ring by u.
+    #[test]
+    fn coils_under_a_solid_rail_segment_move_with_its_foot_nodes() {
+        let overrides: Vec<String> = [
+            "track.rail_length=6.0",
+            "mesh.rail_element_length=0.15",
+            "mesh.wheel_circumferential_divisions=8",
+            "mesh.wheel_element_size=0.08",
+            "track.solid_length=1.3",
+            "mesh.rail_section_size=0.03",
+        ]
+        .map(String::from)
+        .to_vec();
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/curved-r300.toml"));
+        let scenario = crate::solver::scenario::Scenario::from_toml_str(text, "curved-r300", &overrides).unwrap();
+        let model = Model::build(&scenario).unwrap();
+        let geometry = SceneGeometry::new(&model);
+        let supports = RailLayout::new(&scenario).supports;
+        assert_eq!(
+            geometry.springs.len(),
+            2 * supports.len() * 3,
+            "two vertical and one lateral coil per rail and sleeper"
+        );
+        let node_of_dof = |d: usize| (0..model.positions.len()).find(|&n| model.first_dof[n] == d).unwrap();
+        let mut under_solid = 0;
+        for glyph in &geometry.springs {
+            let first = glyph.rail_end_vertices().start as usize;
+            let Interpolation::Glyph { anchor: GlyphAnchor::Node(d), .. } = geometry.interpolation[first] else {
+                continue;
+            };
+            under_solid += 1;
+            let node = node_of_dof(d);
+            let direction = match glyph.direction {
+                SpringDirection::Vertical => 2,
+                SpringDirection::Lateral => 1,
+            };
+            let side = model.rails[glyph.rail].side;
+            assert!(model.supports.iter().any(|s| s.node == node
+                && s.axis == direction
+                && s.kind == SupportKind::Sleeper(side)
+                && (model.positions[node].x - glyph.x).abs() <= scenario.track.sleeper_width / 2.0 + 1e-9));
+            let apart = model.positions[node].distance(glyph.rail_end);
+            assert!(apart < 0.03, "{:?} coil at x = {}: its node is {apart} m from its end", glyph.direction, glyph.x);
+            let mut dofs = vec![0.0; model.ndof];
+            let u = DVec3::new(0.1, -0.2, 0.3);
+            dofs[d..d + 3].copy_from_slice(&u.to_array());
+            for i in glyph.rail_end_vertices() {
+                let moved = geometry.interpolation[i as usize].evaluate(&dofs).u;
+                assert!((moved - u).length() < 1e-12, "the rail end moved by {moved}");
+            }
+        }
+        // A 1.3 m segment covers two sleepers per rail (0.6 m apart, the wheelset midway).
+        assert_eq!(under_solid, 2 * 2 * 3);
+    }
+
     /// A vertical coil is a tube of the wire radius round a helix of the
     /// coil radius: each ring's vertices lie at the wire radius from the
     /// ring's centre, which lies at the coil radius from the axis, between
@@ -238,7 +323,8 @@ mod tests {
             ground_z: -1.0,
         };
         let mut geometry = SceneGeometry::empty(landmarks, 12);
-        let anchor = SectionPoint { first_dofs: [0, 6], length: 0.05, xi: 0.0, offset: DVec3::ZERO };
+        let anchor =
+            GlyphAnchor::Section(SectionPoint { first_dofs: [0, 6], length: 0.05, xi: 0.0, offset: DVec3::ZERO });
         let (top, bottom) = (DVec3::new(0.3, 0.7, 0.09), DVec3::new(0.3, 0.7, 0.0));
         let vertices = push_coil(&mut geometry, &VERTICAL_COIL, &NEAR_DETAIL, top, bottom, anchor);
         let n = NEAR_DETAIL.wire_sides;
