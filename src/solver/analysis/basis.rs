@@ -62,7 +62,7 @@ impl ModalBasis {
     /// reduction's blocks (`CraigBampton::reduce`), so that the reduced vectors are never
     /// expanded: for a rail's mass on the 0.6 m solid rail segment that read only the segment's
     /// interior rows of the reduction's basis instead of expanding every mode on them.
-    fn own<'a>(&self, a: &'a SparseColMat<usize, f64>) -> Cow<'a, SparseColMat<usize, f64>> {
+    pub fn own<'a>(&self, a: &'a SparseColMat<usize, f64>) -> Cow<'a, SparseColMat<usize, f64>> {
         match &self.map {
             None => Cow::Borrowed(a),
             Some(map) => Cow::Owned(map.reduce(a)),
@@ -74,7 +74,13 @@ impl ModalBasis {
     /// or a rail's mass touches few of them. Only its lower triangle is
     /// multiplied out (half the product's work), then mirrored.
     pub fn project(&self, a: &SparseColMat<usize, f64>) -> Mat<f64> {
-        let (phi_t, a_phi_t) = self.touched_product(&self.own(a));
+        self.project_own(&self.own(a))
+    }
+
+    /// [`project`](Self::project) for an A already in the basis' own
+    /// coordinates ([`own`](Self::own)).
+    pub fn project_own(&self, a: &SparseColMat<usize, f64>) -> Mat<f64> {
+        let (phi_t, a_phi_t) = self.touched_product(a);
         let mut p = Mat::zeros(self.len(), self.len());
         triangular::matmul(
             p.as_mut(),
@@ -90,17 +96,16 @@ impl ModalBasis {
         Mat::from_fn(p.nrows(), p.ncols(), |i, j| if i >= j { p[(i, j)] } else { p[(j, i)] })
     }
 
-    /// Φᵀ A Φ when the block of the first `known.nrows()` vectors is known (the
-    /// normal modes' projection, which the analysis keeps): only the later
-    /// vectors' columns are formed, as A W for those few vectors W in the
-    /// basis' own coordinates.
+    /// Φᵀ A Φ for A in the basis' own coordinates ([`own`](Self::own)) when
+    /// the block of the first `known.nrows()` vectors is known (the normal
+    /// modes' projection, which the analysis keeps): only the later vectors'
+    /// columns are formed, as A W for those few vectors W.
     pub fn project_extending(&self, a: &SparseColMat<usize, f64>, known: MatRef<'_, f64>) -> Mat<f64> {
         let (k, k0) = (self.len(), known.nrows());
         assert!(known.ncols() == k0 && k0 <= k, "a known block of {k0} x {} for {k} vectors", known.ncols());
         if k0 == k {
             return known.to_owned();
         }
-        let a = self.own(a);
         let mut aw = Mat::zeros(a.nrows(), k - k0);
         sparse_dense_matmul(
             aw.as_mut(),

@@ -121,6 +121,10 @@ pub struct NormalModeAnalysis {
     /// share (the wheelset has the rest), and every projection of
     /// these modes (`Stability::with_projection`) starts from it.
     pub rail_mass: [Mat<f64>; 2],
+    /// Each rail's mass matrix in the modes' own coordinates
+    /// (`ModalBasis::own`: Tᵀ M_p T on the reduced DOFs), kept for the
+    /// projections that extend these modes by static corrections.
+    pub rail_mass_own: [SparseColMat<usize, f64>; 2],
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -188,12 +192,14 @@ impl NormalModeAnalysis {
                 (ModalBasis { modes, map: Some(Arc::new(reduction)) }, report)
             }
         };
-        let rail_mass = timings.time("rail mass blocks", || {
-            [Part::HighRail, Part::LowRail].map(|rail| modes.project(&tied.rail_mass(model, rail)))
+        let (rail_mass_own, rail_mass) = timings.time("rail mass blocks", || {
+            let own = [Part::HighRail, Part::LowRail].map(|rail| modes.own(&tied.rail_mass(model, rail)).into_owned());
+            let projected = [0, 1].map(|r| modes.project_own(&own[r]));
+            (own, projected)
         });
         let energy_shares =
             (0..modes.len()).map(|j| EnergyShares::from_rails(rail_mass[0][(j, j)], rail_mass[1][(j, j)])).collect();
-        Ok(NormalModeAnalysis { modes, report, energy_shares, rail_mass })
+        Ok(NormalModeAnalysis { modes, report, energy_shares, rail_mass, rail_mass_own })
     }
 
     /// The residual-flexibility Ritz pairs of `loads` (columns on the tied

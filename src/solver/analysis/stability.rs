@@ -250,7 +250,7 @@ impl Stability {
         }
         let rail_mass = [Part::HighRail, Part::LowRail].map(|rail| {
             let known = analysis.rail_mass[rail.index()].submatrix(0, 0, modes, modes);
-            basis.project_extending(&tied.rail_mass(model, rail), known)
+            basis.project_extending(&analysis.rail_mass_own[rail.index()], known)
         });
         let operator = match projection {
             Projection::Railmodes | Projection::Modes => FrictionOperator::Yuan,
