@@ -159,19 +159,10 @@ impl CraigBampton {
         let boundary: Vec<usize> =
             (0..retained.len()).filter(|&r| pattern(retained[r]).any(|&i| is_interior[i])).collect();
 
-        let block = |a: &SparseColMat<usize, f64>| {
-            let mut entries = Vec::new();
-            for &j in &interior {
-                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                    if is_interior[i] {
-                        entries.push(Triplet::new(position[i], position[j], v));
-                    }
-                }
-            }
-            SparseColMat::try_new_from_triplets(interior.len(), interior.len(), &entries)
-                .map_err(|e| EigenError::InvalidInput(format!("interior block: {e:?}")))
-        };
-        let (k_ii, m_ii) = (block(k)?, block(m)?);
+        let interior_local: Vec<usize> =
+            (0..n).map(|d| if is_interior[d] { position[d] } else { usize::MAX }).collect();
+        let (k_ii, m_ii) =
+            (principal_block(k, &interior_local, interior.len()), principal_block(m, &interior_local, interior.len()));
         // The entries of boundary DOF c's column of `a` in interior rows: K_IB, M_IB.
         let coupling = |a: &'_ SparseColMat<usize, f64>, c: usize| {
             let j = retained[boundary[c]];
@@ -478,23 +469,16 @@ impl CraigBampton {
                 }
             };
             let v = Mat::from_fn(touched.len(), columns.len(), |i, c| value(touched[i], columns[c]));
-            // A_ss in CSC on the local numbering (columns and rows ascending as in A), and A_sC.
-            let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+            // A_ss on the local numbering, and A_sC.
+            let a_ss = principal_block(a, &local, touched.len());
             let mut a_sc = Mat::<f64>::zeros(touched.len(), coupled.len());
             for &j in &touched {
                 for (&i, &x) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                    match interior(i) {
-                        Some(_) => {
-                            row_idx.push(local[i]);
-                            values.push(x);
-                        }
-                        None => a_sc[(local[j], coupled_of[i])] += x,
+                    if interior(i).is_none() {
+                        a_sc[(local[j], coupled_of[i])] += x;
                     }
                 }
-                col_ptr.push(row_idx.len());
             }
-            let symbolic = SymbolicSparseColMat::new_checked(touched.len(), touched.len(), col_ptr, None, row_idx);
-            let a_ss = SparseColMat::new(symbolic, values);
             let mut a_v = Mat::zeros(touched.len(), columns.len());
             sparse_dense_matmul(a_v.as_mut(), Accum::Replace, a_ss.as_ref(), v.as_ref(), 1.0, Par::rayon(0));
             let g = symmetric_part(v.transpose() * &a_v);
@@ -608,6 +592,24 @@ fn connected_parts(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>) -
     parts
 }
 
+/// The block of `a` on the rows and columns d with `local[d]` set (not `usize::MAX`), numbered
+/// `local[d]`, a numbering that rises with d, so that each column's rows stay sorted and the
+/// block is copied column by column without a triplet sort.
+fn principal_block(a: &SparseColMat<usize, f64>, local: &[usize], size: usize) -> SparseColMat<usize, f64> {
+    let (mut col_ptr, mut row_idx, mut values) = (Vec::with_capacity(size + 1), Vec::new(), Vec::new());
+    col_ptr.push(0);
+    for j in (0..a.ncols()).filter(|&j| local[j] != usize::MAX) {
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            if local[i] != usize::MAX {
+                row_idx.push(local[i]);
+                values.push(v);
+            }
+        }
+        col_ptr.push(row_idx.len());
+    }
+    SparseColMat::new(SymbolicSparseColMat::new_checked(size, size, col_ptr, None, row_idx), values)
+}
+
 /// The inputs restricted to one connected part (`rows`, ascending interior positions): its
 /// blocks, its rows of the loads, and its coupling to the boundary DOFs it touches, whose
 /// positions in the component's boundary come first. So a part's inputs do not change with
@@ -617,20 +619,6 @@ fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> (Vec<usize>, Compone
     for (i, &r) in rows.iter().enumerate() {
         local[r] = i;
     }
-    let block = |a: &SparseColMat<usize, f64>| {
-        let entries: Vec<Triplet<usize, usize, f64>> = rows
-            .iter()
-            .flat_map(|&j| {
-                let local = &local;
-                a.row_idx_of_col_raw(j)
-                    .iter()
-                    .zip(a.val_of_col(j))
-                    .map(move |(&i, &v)| Triplet::new(local[i], local[j], v))
-            })
-            .collect();
-        SparseColMat::try_new_from_triplets(rows.len(), rows.len(), &entries)
-            .expect("a connected part's entries lie in the part")
-    };
     let within = |entries: &[(usize, f64)]| -> Vec<(usize, f64)> {
         entries.iter().filter(|&&(p, _)| local[p] != usize::MAX).map(|&(p, v)| (local[p], v)).collect()
     };
@@ -644,8 +632,8 @@ fn part_inputs(inputs: &ComponentInputs, rows: &[usize]) -> (Vec<usize>, Compone
         }
     }
     let part = ComponentInputs {
-        k_ii: block(&inputs.k_ii),
-        m_ii: block(&inputs.m_ii),
+        k_ii: principal_block(&inputs.k_ii, &local, rows.len()),
+        m_ii: principal_block(&inputs.m_ii, &local, rows.len()),
         k_ib,
         m_ib,
         loads: Mat::from_fn(rows.len(), inputs.loads.ncols(), |i, c| inputs.loads[(rows[i], c)]),
