@@ -57,6 +57,10 @@ pub struct LanczosOptions {
     pub threads: usize,
     /// Seed of the random start blocks (results are reproducible for a given seed).
     pub seed: u64,
+    /// K is known to be positive definite (a Craig–Bampton interior held by its boundary, which
+    /// the constraint modes' factorisation checks): the Sturm count at the lower bound is 0
+    /// without a factorisation of its own.
+    pub definite: bool,
 }
 
 impl Default for LanczosOptions {
@@ -69,6 +73,7 @@ impl Default for LanczosOptions {
             max_restarts: 3,
             threads: 0,
             seed: 0x5eed,
+            definite: false,
         }
     }
 }
@@ -137,7 +142,7 @@ pub fn modes_below_with_report(
     report.symbolic_seconds = started.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let slices = partition(&inverter, lambda_max, options.modes_per_slice, threads, &mut report)?;
+    let slices = partition(&inverter, lambda_max, (options.modes_per_slice, options.definite), threads, &mut report)?;
     report.partition_seconds = clock.elapsed().as_secs_f64();
     on_slice(0, slices.len());
 
@@ -239,7 +244,7 @@ fn validate(lambda_max: f64, options: &LanczosOptions) -> Result<(), EigenError>
 fn partition(
     inverter: &ShiftInverter<'_>,
     lambda_max: f64,
-    target: usize,
+    (target, definite): (usize, bool),
     threads: usize,
     report: &mut SolveReport,
 ) -> Result<Vec<SliceSpec>, EigenError> {
@@ -252,7 +257,11 @@ fn partition(
         report.nudged_shifts += counted.iter().filter(|c| c.2).count();
         Ok(counted.into_iter().map(|(shift, count, _)| (shift, count)).collect())
     };
-    let ends = count_at(&[-LOWER_MARGIN * lambda_max, lambda_max])?;
+    let lower = -LOWER_MARGIN * lambda_max;
+    let ends = match definite {
+        true => [vec![(lower, 0)], count_at(&[lambda_max])?].concat(),
+        false => count_at(&[lower, lambda_max])?,
+    };
     let (lowest, top) = (ends[0], ends[1]);
     if lowest.1 > 0 {
         return Err(EigenError::NotSemiDefinite { count: lowest.1, shift: lowest.0 });
@@ -539,6 +548,13 @@ mod tests {
         assert!(error < 1e-9);
         assert!(orthonormality < 1e-10);
         verify_sturm(&problem.k, &problem.m, cutoff, &modes).unwrap();
+        // Told that K is definite (the fixed chain's is), the partition saves the factorisation
+        // at the lower bound and the modes are the very same.
+        let definite = LanczosOptions { definite: true, ..Default::default() };
+        let (same, told_definite) =
+            modes_below_with_report(&problem.k, &problem.m, cutoff, &definite, &|_, _| {}).unwrap();
+        assert_eq!(told_definite.factorizations + 1, report.factorizations);
+        assert_eq!(same.eigenvalues, modes.eigenvalues);
     }
 
     /// Bilinear-element square membrane, fixed edges: eigenvalues are sums of two closed-form 1D

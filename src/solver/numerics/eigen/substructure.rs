@@ -547,7 +547,9 @@ fn part_basis(
             let report = SolveReport { dofs: inputs.k_ii.nrows(), ..Default::default() };
             dense_modes_below(&inputs.k_ii, &inputs.m_ii, inputs.lambda_max).map(|modes| (modes, report))
         } else {
-            modes_below_with_report(&inputs.k_ii, &inputs.m_ii, inputs.lambda_max, &inputs.options, on_slice)
+            // Held by the boundary, K_II is definite: `static_modes` fails otherwise.
+            let options = LanczosOptions { definite: true, ..inputs.options.clone() };
+            modes_below_with_report(&inputs.k_ii, &inputs.m_ii, inputs.lambda_max, &options, on_slice)
         };
         (solved, statics.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
     });
