@@ -115,10 +115,11 @@ impl CraigBampton {
     /// Reduces the DOFs with `is_interior[d]` to the interior modes with ω² ≤
     /// `interior_lambda_max` and the constraint modes of the boundary they touch. The static
     /// responses of the interior to the columns of `loads` (interior rows) join the corrections,
-    /// so that a later static solve of the reduced pencil under those loads is exact. A basis
-    /// that `cache` holds for the same interior blocks, boundary coupling, loads and settings is
-    /// reused (the retained blocks are assembled anew), and a new one is kept there. `on_slice`
-    /// reports the interior solve's progress.
+    /// so that a later static solve of the reduced pencil under those loads is exact. Each
+    /// connected part of the interior has its own basis: one that `cache` holds for the same
+    /// part blocks, boundary coupling, loads and settings is reused (the reduced pencil is
+    /// assembled anew), and the reduction's parts are kept there. `on_slice` reports the
+    /// interior solves' progress.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         k: &SparseColMat<usize, f64>,
