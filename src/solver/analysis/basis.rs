@@ -110,7 +110,7 @@ impl ModalBasis {
         sparse_dense_matmul(
             aw.as_mut(),
             Accum::Replace,
-            a.as_ref().as_ref(),
+            a.as_ref(),
             self.modes.vectors.subcols(k0, k - k0),
             1.0,
             Par::Seq,

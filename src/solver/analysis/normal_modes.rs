@@ -194,7 +194,7 @@ impl NormalModeAnalysis {
         };
         let (rail_mass_own, rail_mass) = timings.time("rail mass blocks", || {
             let own = [Part::HighRail, Part::LowRail].map(|rail| modes.own(&tied.rail_mass(model, rail)).into_owned());
-            let projected = [0, 1].map(|r| modes.project_own(&own[r]));
+            let projected = own.each_ref().map(|a| modes.project_own(a));
             (own, projected)
         });
         let energy_shares =

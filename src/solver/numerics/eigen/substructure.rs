@@ -4,12 +4,13 @@
 //! The caller names the interior I (DOFs of the component); every other DOF is retained, and
 //! the boundary B is the retained DOFs with a K or M entry to the interior, whether they belong
 //! to the component or not. An interior in several connected parts (the wheelset and the solid
-//! rail segments) has its basis solved part by part. The interior is represented by its fixed-interface modes Φ_I
-//! (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff above the system's), completed by the
-//! residual-flexibility Ritz vectors of the boundary's inertia loads M_II Ψ (an "enhanced"
-//! Craig–Bampton: on the curved model they took the frequency error below 1200 Hz at an interior
-//! cutoff of twice the system's from 7.3e-5 to 1.4e-7), and by the static constraint modes
-//! Ψ = −K_II⁻¹ K_IB; every retained DOF stays as it is:
+//! rail segments) has its basis solved, and cached, part by part. The interior is represented
+//! by its fixed-interface modes Φ_I (K_II Φ_I = M_II Φ_I Ω_I², boundary held, up to a cutoff
+//! above the system's), completed by the residual-flexibility Ritz vectors of the boundary's
+//! inertia loads M_II Ψ (an "enhanced" Craig–Bampton: on the curved model they took the
+//! frequency error below 1200 Hz at an interior cutoff of twice the system's from 7.3e-5 to
+//! 1.4e-7), and by the static constraint modes Ψ = −K_II⁻¹ K_IB; every retained DOF stays as it
+//! is:
 //!
 //! ```text
 //! u_I = Φ_I q + Ψ u_B,   u_R = u_R   (R: every DOF outside I, B among them)
@@ -733,6 +734,32 @@ mod tests {
     use super::*;
     use faer::prelude::Solve;
 
+    /// The reduction of (k, m) with `interior`, with no progress report; it must succeed.
+    fn reduction(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        interior: &[bool],
+        loads: MatRef<'_, f64>,
+        interior_lambda_max: f64,
+        options: &LanczosOptions,
+        cache: Option<&ComponentCache>,
+    ) -> CraigBampton {
+        CraigBampton::new(k, m, interior, loads, interior_lambda_max, options, cache, &|_, _| {}).unwrap()
+    }
+
+    /// Two reductions' pencils are equal to 1e-12 of their largest entries.
+    fn assert_same_reduced_pencil(a: &CraigBampton, b: &CraigBampton) {
+        for (x, y) in [(&a.stiffness, &b.stiffness), (&a.mass, &b.mass)] {
+            let (x, y) = (x.to_dense(), y.to_dense());
+            assert!((&x - &y).norm_max() <= 1e-12 * y.norm_max(), "{:e}", (&x - &y).norm_max());
+        }
+    }
+
+    /// Two separate stretches of a chain of `n`: an interior in two parts.
+    fn two_stretches(n: usize) -> Vec<bool> {
+        (0..n).map(|i| (150..300).contains(&i) || (500..800).contains(&i)).collect()
+    }
+
     /// The middle `parts` of `of` equal parts of a chain as the interior (so it has a boundary
     /// on both sides that holds it).
     fn middle(n: usize, parts: usize, of: usize) -> Vec<bool> {
@@ -749,17 +776,8 @@ mod tests {
         let problem = chain(n, ChainEnds::Fixed);
         let top = problem.eigenvalues[n - 1];
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
-        let cb = CraigBampton::new(
-            &problem.k,
-            &problem.m,
-            &middle(n, 1, 3),
-            Mat::zeros(n, 0).as_ref(),
-            2.0 * top,
-            &options,
-            None,
-            &|_, _| {},
-        )
-        .unwrap();
+        let cb =
+            reduction(&problem.k, &problem.m, &middle(n, 1, 3), Mat::zeros(n, 0).as_ref(), 2.0 * top, &options, None);
         assert_eq!(cb.dim(), n);
         assert_eq!(cb.boundary_len(), 2);
         let count = 40;
@@ -798,7 +816,7 @@ mod tests {
         let options = LanczosOptions { modes_per_slice: 40, ..Default::default() };
         let mut errors = Vec::new();
         for factor in [1.0, 1.5, 2.0, 3.0] {
-            let cb = CraigBampton::new(
+            let cb = reduction(
                 &problem.k,
                 &problem.m,
                 &middle(n, 3, 5),
@@ -806,9 +824,7 @@ mod tests {
                 factor * cutoff,
                 &options,
                 None,
-                &|_, _| {},
-            )
-            .unwrap();
+            );
             assert!(cb.dim() < n);
             let reduced = modes_below(&cb.stiffness, &cb.mass, cutoff, &options).unwrap();
             let mut worst = 0.0f64;
@@ -840,23 +856,13 @@ mod tests {
         b[(n - 1, 1)] = -2.0;
         b[(n / 2 + 7, 2)] = 3.0;
         let named = b.subcols(2, 1);
-        let cb = CraigBampton::new(
-            &problem.k,
-            &problem.m,
-            &interior,
-            named,
-            problem.eigenvalue(3),
-            &options,
-            None,
-            &|_, _| {},
-        )
-        .unwrap();
+        let cb = reduction(&problem.k, &problem.m, &interior, named, problem.eigenvalue(3), &options, None);
         let reduced = cb.stiffness.to_dense().partial_piv_lu().solve(cb.project(b.as_ref()));
         let u = cb.expand(reduced.as_ref());
         let exact = problem.k.to_dense().partial_piv_lu().solve(&b);
         assert!((&u - &exact).norm_max() <= 1e-10 * exact.norm_max());
         // Without being told, the interior load's response is only approximated.
-        let untold = CraigBampton::new(
+        let untold = reduction(
             &problem.k,
             &problem.m,
             &interior,
@@ -864,9 +870,7 @@ mod tests {
             problem.eigenvalue(3),
             &options,
             None,
-            &|_, _| {},
-        )
-        .unwrap();
+        );
         let reduced = untold.stiffness.to_dense().partial_piv_lu().solve(untold.project(named));
         let error = (untold.expand(reduced.as_ref()) - exact.subcols(2, 1)).norm_max();
         assert!(error > 1e-6 * exact.subcols(2, 1).norm_max(), "error {error:e}");
@@ -880,9 +884,9 @@ mod tests {
     fn an_interior_in_two_parts_is_reduced_part_by_part_exactly() {
         let n = 900;
         let problem = chain(n, ChainEnds::Fixed);
-        let interior: Vec<bool> = (0..n).map(|i| (150..300).contains(&i) || (500..800).contains(&i)).collect();
+        let interior = two_stretches(n);
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
-        let complete = CraigBampton::new(
+        let complete = reduction(
             &problem.k,
             &problem.m,
             &interior,
@@ -890,9 +894,7 @@ mod tests {
             2.0 * problem.eigenvalues[n - 1],
             &options,
             None,
-            &|_, _| {},
-        )
-        .unwrap();
+        );
         assert_eq!(complete.parts.len(), 2);
         assert_eq!((complete.dim(), complete.boundary_len()), (n, 4));
         let count = 40;
@@ -910,17 +912,8 @@ mod tests {
         b[(n - 1, 2)] = 2.0;
         b[(200, 3)] = 3.0;
         b[(650, 4)] = -0.5;
-        let truncated = CraigBampton::new(
-            &problem.k,
-            &problem.m,
-            &interior,
-            b.subcols(3, 2),
-            problem.eigenvalue(3),
-            &options,
-            None,
-            &|_, _| {},
-        )
-        .unwrap();
+        let truncated =
+            reduction(&problem.k, &problem.m, &interior, b.subcols(3, 2), problem.eigenvalue(3), &options, None);
         assert_eq!(truncated.parts.len(), 2);
         let solved = truncated.stiffness.to_dense().partial_piv_lu().solve(truncated.project(b.as_ref()));
         let u = truncated.expand(solved.as_ref());
@@ -946,22 +939,12 @@ mod tests {
     fn a_changed_part_alone_is_solved_again() {
         let n = 900;
         let problem = chain(n, ChainEnds::Fixed);
-        let interior: Vec<bool> = (0..n).map(|i| (150..300).contains(&i) || (500..800).contains(&i)).collect();
+        let interior = two_stretches(n);
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
         let cache = ComponentCache::default();
         let reduce = |k: &SparseColMat<usize, f64>, cache: Option<&ComponentCache>| {
             let loads = Mat::zeros(n, 0);
-            CraigBampton::new(
-                k,
-                &problem.m,
-                &interior,
-                loads.as_ref(),
-                problem.eigenvalue(6),
-                &options,
-                cache,
-                &|_, _| {},
-            )
-            .unwrap()
+            reduction(k, &problem.m, &interior, loads.as_ref(), problem.eigenvalue(6), &options, cache)
         };
         assert_eq!(reduce(&problem.k, Some(&cache)).reused_parts, 0);
         let changed = with_diagonal(&problem.k, 650, 5.0);
@@ -969,10 +952,7 @@ mod tests {
         assert_eq!((served.parts.len(), served.reused_parts), (2, 1));
         assert!(served.parts[0].reused && !served.parts[1].reused);
         let fresh = reduce(&changed, None);
-        for (a, b) in [(&served.stiffness, &fresh.stiffness), (&served.mass, &fresh.mass)] {
-            let (a, b) = (a.to_dense(), b.to_dense());
-            assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
-        }
+        assert_same_reduced_pencil(&served, &fresh);
         let y = Mat::from_fn(served.dim(), 3, |i, c| ((i * 5 + c * 3) % 7) as f64 - 3.0);
         let (a, b) = (served.expand(y.as_ref()), fresh.expand(y.as_ref()));
         assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
@@ -994,17 +974,7 @@ mod tests {
         assert!(interior[first] && interior[last] && !interior[first - 1] && !interior[last + 1]);
         let options = LanczosOptions { modes_per_slice: 20, ..Default::default() };
         let loads = Mat::zeros(n, 0);
-        let cb = CraigBampton::new(
-            &problem.k,
-            &problem.m,
-            &interior,
-            loads.as_ref(),
-            problem.eigenvalue(8),
-            &options,
-            None,
-            &|_, _| {},
-        )
-        .unwrap();
+        let cb = reduction(&problem.k, &problem.m, &interior, loads.as_ref(), problem.eigenvalue(8), &options, None);
         let symmetric = |pairs: &[(usize, usize, f64)]| {
             let mut entries = Vec::new();
             for &(i, j, v) in pairs {
@@ -1049,17 +1019,7 @@ mod tests {
         let cache = ComponentCache::default();
         let reduce = |k: &SparseColMat<usize, f64>, cache: Option<&ComponentCache>| {
             let loads = Mat::zeros(n, 0);
-            CraigBampton::new(
-                k,
-                &problem.m,
-                &interior,
-                loads.as_ref(),
-                problem.eigenvalue(20),
-                &options,
-                cache,
-                &|_, _| {},
-            )
-            .unwrap()
+            reduction(k, &problem.m, &interior, loads.as_ref(), problem.eigenvalue(20), &options, cache)
         };
         let first = reduce(&problem.k, Some(&cache));
         assert_eq!(first.reused_parts, 0);
@@ -1069,10 +1029,7 @@ mod tests {
         assert_eq!(served.reused_parts, 1);
         assert_eq!(cache.hits(), 1);
         let fresh = reduce(&outside, None);
-        for (a, b) in [(&served.stiffness, &fresh.stiffness), (&served.mass, &fresh.mass)] {
-            let (a, b) = (a.to_dense(), b.to_dense());
-            assert!((&a - &b).norm_max() <= 1e-12 * b.norm_max(), "{:e}", (&a - &b).norm_max());
-        }
+        assert_same_reduced_pencil(&served, &fresh);
         assert!((served.stiffness.to_dense() - first.stiffness.to_dense()).norm_max() > 1.0, "the change is seen");
         let inside = with_diagonal(&problem.k, n / 2, 5.0);
         assert_eq!(reduce(&inside, Some(&cache)).reused_parts, 0);
